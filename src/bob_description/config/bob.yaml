@@ -43,8 +43,10 @@ defaults:
   friction: [1.0, 0.02, 0.01]
 
 # Hinge order per 3-DoF joint is intrinsic, parent to child: R = R1 @ R2 @ R3.
-# The middle hinge is the one whose +-90 deg (gimbal lock) the motions reach least;
-# chosen per joint from the DeepMimic clips (bob_retarget picks and checks it).
+# The middle hinge is the one whose +-90 deg (gimbal lock) the motions reach least,
+# chosen per joint over all 12 DeepMimic clips (largest |middle angle| seen: chest
+# YZX 24 deg, neck YXZ 41, hip YZX 47, ankle YXZ 38, shoulder XZY 72; the other
+# orders reach 80-89 deg on hips and shoulders during flips).
 # Every link named right_* is mirrored (y -> -y) into left_*: positions flip y,
 # hinge ranges about x and z flip sign, so Bob is symmetric by construction.
 mirror: {from: right_, to: left_}
@@ -62,8 +64,8 @@ links:
     joint: {name: chest, pos: [0.0, 0.0, 0.24]}
     hinges:
       - {axis: y, range: [-40, 90]}     # flexion (+: bend forward)
-      - {axis: x, range: [-45, 45]}     # lateral bend
       - {axis: z, range: [-60, 60]}     # axial twist
+      - {axis: x, range: [-45, 45]}     # lateral bend
     pd: {kp: 1000, kd: 100, torque: 250}
     mass: 20.99
     material: shirt
@@ -90,8 +92,8 @@ links:
     joint: {name: right_hip, pos: [0.0, -0.09, 0.0]}
     hinges:
       - {axis: y, range: [-150, 40]}    # -: flexion (thigh forward), +: extension
-      - {axis: x, range: [-80, 35]}     # -: abduction (out to the right)
       - {axis: z, range: [-60, 60]}     # internal/external rotation
+      - {axis: x, range: [-80, 35]}     # -: abduction (out to the right)
     pd: {kp: 600, kd: 60, torque: 300}
     mass: 9.2
     material: trousers
@@ -113,7 +115,7 @@ links:
     parent: right_shin
     joint: {name: right_ankle, pos: [0.0, 0.0, -0.426]}
     hinges:
-      - {axis: y, range: [-40, 60]}     # +: plantarflexion (toes down)
+      - {axis: y, range: [-65, 60]}     # +: plantarflexion; -65: the rigid foot has no toes, landings bend the ankle instead
       - {axis: x, range: [-40, 40]}     # inversion/eversion
       - {axis: z, range: [-45, 45]}
     pd: {kp: 400, kd: 40, torque: 150}
@@ -126,9 +128,9 @@ links:
     parent: torso
     joint: {name: right_shoulder, pos: [-0.02, -0.185, 0.27]}
     hinges:
-      - {axis: y, range: [-180, 60]}    # -: flexion (arm forward/up)
-      - {axis: z, range: [-100, 100]}   # twist about the arm
       - {axis: x, range: [-180, 45]}    # -: abduction (arm out to the right)
+      - {axis: z, range: [-100, 100]}   # twist about the arm
+      - {axis: y, range: [-150, 120]}   # -: flexion (arm forward/up)
     pd: {kp: 400, kd: 40, torque: 120}
     mass: 1.76
     material: shirt

@@ -153,21 +153,21 @@
     <limit lower="-0.698132" upper="1.5708" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
-  <link name="chest_x_link" />
-  <joint name="chest_x" type="revolute">
-    <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="chest_y_link" />
-    <child link="chest_x_link" />
-    <axis xyz="1 0 0" />
-    <limit lower="-0.785398" upper="0.785398" effort="250" velocity="20" />
-    <dynamics damping="1" />
-  </joint>
+  <link name="chest_z_link" />
   <joint name="chest_z" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="chest_x_link" />
-    <child link="torso" />
+    <parent link="chest_y_link" />
+    <child link="chest_z_link" />
     <axis xyz="0 0 1" />
     <limit lower="-1.0472" upper="1.0472" effort="250" velocity="20" />
+    <dynamics damping="1" />
+  </joint>
+  <joint name="chest_x" type="revolute">
+    <origin xyz="0 0 0" rpy="0 0 0" />
+    <parent link="chest_z_link" />
+    <child link="torso" />
+    <axis xyz="1 0 0" />
+    <limit lower="-0.785398" upper="0.785398" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="head">
@@ -310,21 +310,21 @@
     <limit lower="-2.61799" upper="0.698132" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
-  <link name="right_hip_x_link" />
-  <joint name="right_hip_x" type="revolute">
-    <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="right_hip_y_link" />
-    <child link="right_hip_x_link" />
-    <axis xyz="1 0 0" />
-    <limit lower="-1.39626" upper="0.610865" effort="300" velocity="20" />
-    <dynamics damping="1" />
-  </joint>
+  <link name="right_hip_z_link" />
   <joint name="right_hip_z" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="right_hip_x_link" />
-    <child link="right_thigh" />
+    <parent link="right_hip_y_link" />
+    <child link="right_hip_z_link" />
     <axis xyz="0 0 1" />
     <limit lower="-1.0472" upper="1.0472" effort="300" velocity="20" />
+    <dynamics damping="1" />
+  </joint>
+  <joint name="right_hip_x" type="revolute">
+    <origin xyz="0 0 0" rpy="0 0 0" />
+    <parent link="right_hip_z_link" />
+    <child link="right_thigh" />
+    <axis xyz="1 0 0" />
+    <limit lower="-1.39626" upper="0.610865" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_shin">
@@ -407,7 +407,7 @@
     <parent link="right_shin" />
     <child link="right_ankle_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-0.698132" upper="1.0472" effort="150" velocity="20" />
+    <limit lower="-1.13446" upper="1.0472" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_ankle_x_link" />
@@ -473,30 +473,30 @@
       </geometry>
     </collision>
   </link>
-  <link name="right_shoulder_y_link" />
-  <joint name="right_shoulder_y" type="revolute">
+  <link name="right_shoulder_x_link" />
+  <joint name="right_shoulder_x" type="revolute">
     <origin xyz="-0.02 -0.185 0.27" rpy="0 0 0" />
     <parent link="torso" />
-    <child link="right_shoulder_y_link" />
-    <axis xyz="0 1 0" />
-    <limit lower="-3.14159" upper="1.0472" effort="120" velocity="20" />
+    <child link="right_shoulder_x_link" />
+    <axis xyz="1 0 0" />
+    <limit lower="-3.14159" upper="0.785398" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_shoulder_z_link" />
   <joint name="right_shoulder_z" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="right_shoulder_y_link" />
+    <parent link="right_shoulder_x_link" />
     <child link="right_shoulder_z_link" />
     <axis xyz="0 0 1" />
     <limit lower="-1.74533" upper="1.74533" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
-  <joint name="right_shoulder_x" type="revolute">
+  <joint name="right_shoulder_y" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
     <parent link="right_shoulder_z_link" />
     <child link="right_upper_arm" />
-    <axis xyz="1 0 0" />
-    <limit lower="-3.14159" upper="0.785398" effort="120" velocity="20" />
+    <axis xyz="0 1 0" />
+    <limit lower="-2.61799" upper="2.0944" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_forearm">
@@ -659,21 +659,21 @@
     <limit lower="-2.61799" upper="0.698132" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
-  <link name="left_hip_x_link" />
-  <joint name="left_hip_x" type="revolute">
-    <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="left_hip_y_link" />
-    <child link="left_hip_x_link" />
-    <axis xyz="1 0 0" />
-    <limit lower="-0.610865" upper="1.39626" effort="300" velocity="20" />
-    <dynamics damping="1" />
-  </joint>
+  <link name="left_hip_z_link" />
   <joint name="left_hip_z" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="left_hip_x_link" />
-    <child link="left_thigh" />
+    <parent link="left_hip_y_link" />
+    <child link="left_hip_z_link" />
     <axis xyz="0 0 1" />
     <limit lower="-1.0472" upper="1.0472" effort="300" velocity="20" />
+    <dynamics damping="1" />
+  </joint>
+  <joint name="left_hip_x" type="revolute">
+    <origin xyz="0 0 0" rpy="0 0 0" />
+    <parent link="left_hip_z_link" />
+    <child link="left_thigh" />
+    <axis xyz="1 0 0" />
+    <limit lower="-0.610865" upper="1.39626" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_shin">
@@ -756,7 +756,7 @@
     <parent link="left_shin" />
     <child link="left_ankle_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-0.698132" upper="1.0472" effort="150" velocity="20" />
+    <limit lower="-1.13446" upper="1.0472" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_ankle_x_link" />
@@ -822,30 +822,30 @@
       </geometry>
     </collision>
   </link>
-  <link name="left_shoulder_y_link" />
-  <joint name="left_shoulder_y" type="revolute">
+  <link name="left_shoulder_x_link" />
+  <joint name="left_shoulder_x" type="revolute">
     <origin xyz="-0.02 0.185 0.27" rpy="0 0 0" />
     <parent link="torso" />
-    <child link="left_shoulder_y_link" />
-    <axis xyz="0 1 0" />
-    <limit lower="-3.14159" upper="1.0472" effort="120" velocity="20" />
+    <child link="left_shoulder_x_link" />
+    <axis xyz="1 0 0" />
+    <limit lower="-0.785398" upper="3.14159" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_shoulder_z_link" />
   <joint name="left_shoulder_z" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
-    <parent link="left_shoulder_y_link" />
+    <parent link="left_shoulder_x_link" />
     <child link="left_shoulder_z_link" />
     <axis xyz="0 0 1" />
     <limit lower="-1.74533" upper="1.74533" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
-  <joint name="left_shoulder_x" type="revolute">
+  <joint name="left_shoulder_y" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
     <parent link="left_shoulder_z_link" />
     <child link="left_upper_arm" />
-    <axis xyz="1 0 0" />
-    <limit lower="-0.785398" upper="3.14159" effort="120" velocity="20" />
+    <axis xyz="0 1 0" />
+    <limit lower="-2.61799" upper="2.0944" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_forearm">
