@@ -45,9 +45,12 @@ leaves one.  What remains of the data differs by storage:
   recorder therefore commits after ``add_topic``, after each message on a
   transient_local topic, and otherwise every ``commit_every`` messages,
   ``commit_interval_s`` seconds or 1 MiB, whichever comes first (``flush()``
-  commits on demand).  After a kill the ``.db3`` holds every committed message
-  (a ``-journal`` file may hold the rolled-back tail); ``read_bag`` and
-  ``bag_summary`` read such an unclosed bag directly, and ``recover_bag``
+  commits on demand).  After a kill the ``.db3`` holds every committed message;
+  the uncommitted tail is lost.  A ``<name>.db3-journal`` may remain: if SQLite
+  had already spilled uncommitted pages into the ``.db3`` it is "hot" and the
+  readers here first let SQLite roll it back (its normal recovery, which edits
+  the file in place).  ``read_bag`` and ``bag_summary`` read such an unclosed
+  bag directly (``BagSummary.closed`` is False), and ``recover_bag``
   writes the missing ``metadata.yaml`` so that ``ros2 bag info/play`` accept
   it (on a ROS machine ``ros2 bag reindex <bag> -s sqlite3`` does the same).
 * mcap: rosbags buffers up to 1 MiB per chunk in memory and writes the
@@ -235,7 +238,7 @@ def _profiles(qos: str | Qos | Sequence[Qos]) -> list[Qos]:
         return [qos]
     profiles = list(qos)
     if not profiles or not all(isinstance(p, Qos) for p in profiles):
-        raise BagError(f"qos must be a preset name, a rosbags Qos or a non-empty list of them, not {qos!r}")
+        raise BagError(f"qos must be a preset name, a rosbags Qos or a list of Qos, not {qos!r}")
     return profiles
 
 
@@ -295,14 +298,17 @@ class BagRecorder:
         self._pending = 0
         self._pending_bytes = 0
         self._last_commit = time.monotonic()
+        exists = f"{self.path} exists already; refusing to overwrite a previous bag"
         if self.path.exists():
-            raise BagExistsError(f"{self.path} exists already; refusing to overwrite a previous bag")
+            raise BagExistsError(exists)
         try:
-            self._writer: Writer | None = Writer(self.path, version=BAG_VERSION, storage_plugin=_STORAGES[storage])
+            self._writer: Writer | None = Writer(
+                self.path, version=BAG_VERSION, storage_plugin=_STORAGES[storage]
+            )
             self._writer.open()
         except WriterError as exc:
             if "exists already" in str(exc):
-                raise BagExistsError(f"{self.path} exists already; refusing to overwrite a previous bag") from None
+                raise BagExistsError(exists) from None
             raise BagError(f"cannot create bag {self.path}: {exc}") from exc
         self._sqlite = isinstance(self._writer.storage, Sqlite3Writer)
         if self._sqlite:
@@ -376,7 +382,8 @@ class BagRecorder:
             try:
                 conn = self._connections[topic]
             except KeyError:
-                raise BagError(f"topic {topic!r} was not added; added: {sorted(self._connections)}") from None
+                known = sorted(self._connections)
+                raise BagError(f"topic {topic!r} was not added; added: {known}") from None
             writer.write(conn, stamp, bytes(data))
             self._counts[topic] += 1
             if self._sqlite:
@@ -498,7 +505,8 @@ def _resolve(path: str | Path) -> tuple[Path, bool]:
     if not files:
         raise BagNotFoundError(f"{p} is not a rosbag2 bag: no metadata.yaml and no .db3/.mcap file")
     if len(files) > 1:
-        raise BagError(f"unclosed bag {p} (no metadata.yaml) has several storage files {[f.name for f in files]}")
+        names = [f.name for f in files]
+        raise BagError(f"unclosed bag {p} (no metadata.yaml) has several storage files {names}")
     f = files[0]
     if f.suffix == ".mcap":
         raise BagError(
@@ -539,14 +547,32 @@ def _ensure_types(store: Typestore, connections: Iterable[Connection]) -> None:
             elif fmt == MessageDefinitionFormat.IDL:
                 sep = "=" * 80 + "\n"
                 typs: dict[str, Any] = {}
-                chunks = [c.split("\n", 1)[1] for c in text.split(sep)[1:]] if text.startswith(sep) else [text]
+                if text.startswith(sep):
+                    chunks = [c.split("\n", 1)[1] for c in text.split(sep)[1:]]
+                else:
+                    chunks = [text]
                 for idl in chunks:
                     typs.update(get_types_from_idl(idl))
                 store.register(typs)
         except (TypesysError, IndexError, ValueError) as exc:
-            raise BagError(f"cannot use the definition of {conn.msgtype} embedded in the bag: {exc}") from exc
+            raise BagError(f"bad definition of {conn.msgtype} embedded in the bag: {exc}") from exc
         if conn.msgtype not in store.fielddefs:
-            raise BagError(f"message type {conn.msgtype} of {conn.topic} is unknown and not embedded in the bag")
+            raise BagError(f"type {conn.msgtype} of {conn.topic} is unknown and not embedded in the bag")
+
+
+def _deserialize(store: Typestore, raw: bytes | memoryview, typename: str) -> object:
+    """CDR-decode like ``Typestore.deserialize_cdr``, but accept trailing bytes.
+
+    rosbags rejects more than 3 bytes after the message, yet rmw_fastrtps'
+    ``serialize_message`` returns its *estimated* size (e.g. 8 stray bytes for a
+    JointState with an empty float64[]), and rclcpp/rosbag2 ignore such tails.
+    """
+    if len(raw) < 4 or bytes(raw[:2]) not in (b"\x00\x00", b"\x00\x01"):
+        raise BagError(f"invalid or unsupported CDR encapsulation for {typename}")
+    msgdef = store.get_msgdef(typename)
+    func = msgdef.deserialize_cdr_le if raw[1] else msgdef.deserialize_cdr_be
+    message, _ = func(memoryview(raw)[4:], 0, msgdef.cls, store)
+    return message
 
 
 def read_bag(
@@ -558,7 +584,8 @@ def read_bag(
     recorder) or a single ``.db3``/``.mcap`` file.  ``topics`` restricts the
     output; naming a topic the bag lacks is an error.  Messages are rosbags
     objects deserialized with ``make_typestore()`` (types the store lacks are
-    taken from the definitions embedded in the bag).
+    taken from the definitions embedded in the bag).  Unlike plain rosbags,
+    trailing bytes after a complete CDR message are accepted.
 
     The bag is checked when ``read_bag`` is called (so a missing bag raises
     here, not at the first ``next``); it is read lazily while iterating.
@@ -588,9 +615,10 @@ def _iterate(path: str | Path, wanted: set[str]) -> Iterator[tuple[str, str, int
             return
         for conn, stamp, raw in reader.messages(connections=conns):
             try:
-                msg = store.deserialize_cdr(raw, conn.msgtype)
+                msg = _deserialize(store, raw, conn.msgtype)
             except Exception as exc:  # rosbags raises assorted errors on bad bytes
-                raise BagError(f"cannot deserialize a {conn.msgtype} on {conn.topic} at {stamp}: {exc}") from exc
+                where = f"a {conn.msgtype} on {conn.topic} at {stamp}"
+                raise BagError(f"cannot deserialize {where}: {exc}") from exc
             yield conn.topic, conn.msgtype, stamp, msg
     except ReaderError as exc:
         raise BagError(f"cannot read bag {path}: {exc}") from exc
