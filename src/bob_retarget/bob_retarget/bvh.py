@@ -62,9 +62,24 @@ This reader parses the hierarchy (a few hundred lines) in plain Python, then
 reads the whole MOTION block in one ``numpy.loadtxt`` call (C parser) and
 checks its shape and finiteness as arrays. Only when that fast path fails does
 a line-by-line pass run, to name the line, the joint and the channel.
-Measured on the hop file: about 35 ms to parse (bvhio: 523 ms), about 20 ms
-for forward kinematics of all 2,752 frames. All 17 files parse in about
-0.2 s in total.
+Measured on the hop file, same machine and session: parse 38 ms best / 47 ms
+median of 20 (bvhio ``readAsBvh``: 490 / 654 ms), forward kinematics of all
+2,752 frames 36 / 47 ms; all 17 files parse in 113 / 129 ms together.
+
+API
+---
+``read_bvh(path)``, ``parse_bvh(text, source)`` -> `BvhMotion`:
+``joints`` (`BvhJoint`: name, parent, offset, channels, channel_start,
+end_site, line), ``channels`` (F, C) float64, ``frame_time``, ``fps``,
+``num_frames``, ``duration``, ``joint_names``, ``parents``, ``offsets``,
+``end_site_joints`` / ``end_site_offsets``, ``column_labels``;
+``joint_index``, ``joint``, ``children``, ``column``, ``joint_channels``,
+``with_channels``; ``local_rotations`` (F, J, 3, 3), ``local_translations``
+(F, J, 3), ``forward_kinematics`` -> `BvhPose` (positions (F, J, 3),
+rotations (F, J, 3, 3)), ``global_positions``, ``end_site_positions``,
+``rest_pose_positions``, ``rest_end_site_positions``. ``euler_to_matrix``
+for any axis order. The kinematics helpers take ``frames=`` (index, slice or
+index array) to work on part of a long take.
 """
 from __future__ import annotations
 
@@ -74,7 +89,7 @@ import re
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Iterable, Sequence, Union
+from typing import Sequence, Union
 
 import numpy as np
 
@@ -97,9 +112,11 @@ CHANNEL_NAMES: tuple[str, ...] = POSITION_CHANNELS + ROTATION_CHANNELS
 _CANONICAL_CHANNEL = {name.lower(): name for name in CHANNEL_NAMES}
 
 # A decimal number as BVH writers produce it ("-0.0000", ".0166667", "1e-032").
-_FLOAT_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+_FLOAT_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z", re.ASCII)
+_UINT_RE = re.compile(r"\d+\Z", re.ASCII)
 _NONFINITE_WORDS = {"nan", "+nan", "-nan", "inf", "+inf", "-inf",
                     "infinity", "+infinity", "-infinity"}
+_KEYWORDS = {"HIERARCHY", "ROOT", "JOINT", "END", "OFFSET", "CHANNELS", "MOTION"}
 _FRAMES_RE = re.compile(r"frames\s*:\s*(.*)\Z", re.IGNORECASE)
 _FRAME_TIME_RE = re.compile(r"frame\s*time\s*:\s*(.*)\Z", re.IGNORECASE)
 
@@ -147,7 +164,7 @@ class BvhJoint:
     offset: np.ndarray
     """OFFSET, shape (3,), in file units."""
     channels: tuple[str, ...]
-    """Channel names in file order, canonical spelling, e.g. ``("Zrotation", "Yrotation", "Xrotation")``."""
+    """Channel names in file order, canonical spelling, e.g. ``("Zrotation", "Xrotation")``."""
     channel_start: int
     """Column of this joint's first channel in `BvhMotion.channels`."""
     end_site: np.ndarray | None = None
@@ -156,7 +173,8 @@ class BvhJoint:
     """Line of the ROOT/JOINT keyword in the source (0 if built by hand)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "offset", _readonly(np.array(self.offset, dtype=np.float64).reshape(3)))
+        offset = np.array(self.offset, dtype=np.float64).reshape(3)
+        object.__setattr__(self, "offset", _readonly(offset))
         if self.end_site is not None:
             object.__setattr__(self, "end_site",
                                _readonly(np.array(self.end_site, dtype=np.float64).reshape(3)))
@@ -224,9 +242,11 @@ class BvhMotion:
         start = 0
         for i, j in enumerate(joints):
             if not (-1 <= j.parent < i):
-                raise ValueError(f"joint {j.name!r}: parent {j.parent} must come before it (index {i})")
+                raise ValueError(f"joint {j.name!r}: parent {j.parent} must come before "
+                                 f"it (index {i})")
             if j.channel_start != start:
-                raise ValueError(f"joint {j.name!r}: channel_start {j.channel_start}, expected {start}")
+                raise ValueError(f"joint {j.name!r}: channel_start {j.channel_start}, "
+                                 f"expected {start}")
             start += j.num_channels
         ft = float(self.frame_time)
         if not (np.isfinite(ft) and ft > 0):
@@ -363,7 +383,8 @@ class BvhMotion:
             order = j.rotation_order
             if not order:
                 continue
-            cols = [j.channel_start + k for k, c in enumerate(j.channels) if c.endswith("rotation")]
+            cols = [j.channel_start + k for k, c in enumerate(j.channels)
+                    if c.endswith("rotation")]
             idx, colist = groups.setdefault(order, ([], []))
             idx.append(i)
             colist.append(cols)
@@ -409,7 +430,7 @@ class BvhMotion:
         return np.ascontiguousarray(jm.transpose(1, 0, 2, 3))
 
     def local_translations(self, frames: FrameSelection = None) -> np.ndarray:
-        """(F, J, 3) local translation: the OFFSET, with each position channel replacing its component."""
+        """(F, J, 3) local translation: OFFSET, each position channel replacing its component."""
         jm = self._local_translations_jm(self._select(frames))
         return np.ascontiguousarray(jm.transpose(1, 0, 2))
 
@@ -598,10 +619,9 @@ class _HierarchyParser:
                            f"declared at line {self.pending.line}", self.pending.joint)
         if self.stack:
             b = self.stack[-1]
-            what = "End Site of" if b.kind == "end" else "block of"
-            raise self.err(f"unexpected end of file: {what} joint "
-                           f"{self.joints[b.joint].name!r} (opened at line {b.line}) is never "
-                           f"closed: missing '}}' (unbalanced braces)")
+            what = "its End Site" if b.kind == "end" else "its block"
+            raise self.err(f"unexpected end of file: {what} (opened at line {b.line}) is "
+                           f"never closed: missing '}}' (unbalanced braces)", b.joint)
         if not self.seen_hierarchy:
             raise self.err("missing HIERARCHY")
         if not self.joints:
@@ -628,7 +648,8 @@ class _HierarchyParser:
                 continue
             if not self.seen_hierarchy:
                 if key != "HIERARCHY":
-                    raise self.err(f"missing HIERARCHY: the file must start with it, found {tok!r}")
+                    raise self.err(f"missing HIERARCHY: the file must start with it, "
+                                   f"found {tok!r}")
                 self.seen_hierarchy = True
                 i += 1
                 continue
@@ -725,8 +746,15 @@ class _HierarchyParser:
         return j
 
     def _numbers(self, tokens: list[str], i: int, owner: int | None) -> tuple[list[float], int]:
+        """OFFSET values: three tokens that must be numbers, plus any further
+        number-like ones (so "OFFSET 1 2 3 4" is reported as 4 values, while
+        "OFFSET 1 2 3 CHANNELS ..." on one line still works)."""
         values = []
-        while i < len(tokens) and tokens[i] not in ("{", "}"):
+        while i < len(tokens) and tokens[i] not in ("{", "}") and (
+                len(values) < 3 or _FLOAT_RE.match(tokens[i])
+                or tokens[i].lower() in _NONFINITE_WORDS):
+            if len(values) < 3 and tokens[i].upper() in _KEYWORDS:
+                break
             values.append(self._float(tokens[i], owner))
             i += 1
         return values, i
@@ -751,7 +779,7 @@ class _HierarchyParser:
             raise self.err("second CHANNELS line", top.joint)
         if b.has_child:
             raise self.err("CHANNELS after child joints", top.joint)
-        if i + 1 >= len(tokens) or not tokens[i + 1].isdigit():
+        if i + 1 >= len(tokens) or not _UINT_RE.match(tokens[i + 1]):
             found = tokens[i + 1] if i + 1 < len(tokens) else "nothing"
             raise self.err(f"CHANNELS must be followed by a channel count, found {found!r}",
                            top.joint)
@@ -779,7 +807,8 @@ class _HierarchyParser:
         b = self.joints[block.joint]
         if block.kind == "end":
             if block.offset is None:
-                raise self.err(f"End Site (opened at line {block.line}) has no OFFSET", block.joint)
+                raise self.err(f"End Site (opened at line {block.line}) has no OFFSET",
+                               block.joint)
             b.end_site = block.offset
             return
         if b.offset is None:
@@ -809,7 +838,7 @@ def _parse_motion_header(cursor: _LineCursor, source: str) -> tuple[int, float, 
         raise BvhError(f"expected 'Frames: <count>' after MOTION, found {line.strip()!r}",
                        source, lineno)
     value = m.group(1).strip()
-    if not value.isdigit():
+    if not _UINT_RE.match(value):
         raise BvhError(f"frame count must be a non-negative integer, found {value!r}",
                        source, lineno)
     num_frames = int(value)
@@ -838,19 +867,19 @@ def _read_frames(block: str, first_line: int, num_frames: int, joints: Sequence[
                  source: str, frames_line: int) -> np.ndarray:
     """Fast path: one C-level loadtxt, then shape/finiteness checks as arrays."""
     ncols = sum(j.num_channels for j in joints)
-    data = None
+    data, problem = None, "unexpected shape or non-finite values"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")      # "input contained no data"
         try:
             data = np.loadtxt(io.StringIO(block), dtype=np.float64, comments=None, ndmin=2)
-        except ValueError:
-            data = None
+        except ValueError as exc:
+            problem = str(exc)
     if (data is not None and data.shape == (num_frames, ncols)
             and np.isfinite(data).all()):
         return data
     _diagnose_frames(block, first_line, num_frames, ncols, joints, source, frames_line)
-    raise BvhError("could not read the frame data (numpy.loadtxt failed, no specific fault "
-                   "found)", source, first_line)  # pragma: no cover - diagnose always raises
+    # Only reached if the line-by-line pass finds nothing (e.g. odd whitespace).
+    raise BvhError(f"could not read the frame data: {problem}", source, first_line)
 
 
 def _diagnose_frames(block: str, first_line: int, num_frames: int, ncols: int,

@@ -109,7 +109,7 @@ def build_world(config: WorldConfig, mjcf: Optional[Path] = None) -> mujoco.MjMo
     tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512,
                            rgb1=[0.82, 0.84, 0.86], rgb2=[0.72, 0.74, 0.77])
-    mat = spec.add_material(name="floor", texrepeat=[1, 1], reflectance=0.05)
+    mat = spec.add_material(name="floor", texrepeat=[1, 1], texuniform=True, reflectance=0.05)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     # The floor touches Bob (his geoms have contype 1) but nothing else.
     spec.worldbody.add_geom(name=FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE,

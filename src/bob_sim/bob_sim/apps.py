@@ -1,0 +1,101 @@
+"""Bob's apps, each defined once as data: which nodes, with which parameters.
+
+Both the ROS 2 launch files (launch/app_*.launch.py, via bob_sim.launch_support)
+and the project's own runner (`./bob launch APP`, bob_sim.runner, for machines
+where `launch` is not installed) build the running graph from these definitions.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+TRUE = ("1", "true", "yes", "on")
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    package: str
+    executable: str
+    name: str
+    parameters: dict = field(default_factory=dict)
+    required: bool = False      # the app ends when this node exits
+
+
+@dataclass(frozen=True)
+class AppArg:
+    name: str
+    default: str
+    description: str
+
+
+@dataclass(frozen=True)
+class App:
+    name: str
+    description: str
+    arguments: tuple[AppArg, ...]
+    build: Callable[[dict[str, str]], list[NodeSpec]]
+
+    def resolve(self, given: dict[str, str]) -> dict[str, str]:
+        known = {a.name for a in self.arguments}
+        unknown = sorted(set(given) - known)
+        if unknown:
+            raise ValueError(f"app {self.name}: unknown arguments {unknown}; known: {sorted(known)}")
+        return {a.name: given.get(a.name, a.default) for a in self.arguments}
+
+    def nodes(self, given: dict[str, str]) -> list[NodeSpec]:
+        return self.build(self.resolve(given))
+
+
+COMMON = (
+    AppArg("mode", "lockstep", "lockstep (one control step per command, reproducible) or realtime"),
+    AppArg("duration", "0", "simulated seconds before the app ends; 0 runs until stopped"),
+    AppArg("record", "", "bag folder to record the app's topics into; empty: no recording"),
+    AppArg("rviz", "false", "start RViz with Bob's configuration (needs a ROS 2 distribution)"),
+    AppArg("world_config", "", "world YAML (default: bob_sim's config/world.yaml)"),
+)
+
+
+def _common_nodes(args: dict[str, str], sim_params: dict) -> list[NodeSpec]:
+    recording = bool(args["record"])
+    sim_params = {"mode": args["mode"], "duration": float(args["duration"]),
+                  "world_config": args["world_config"],
+                  "min_subscribers": 2 if recording else 1, **sim_params}
+    nodes = [NodeSpec("bob_sim", "sim_node", "bob_sim", sim_params, required=True)]
+    if recording:
+        nodes.append(NodeSpec("bob_sim", "recorder_node", "bob_recorder", {"output": args["record"]}))
+    if args["rviz"].lower() in TRUE:
+        nodes.append(NodeSpec("rviz2", "rviz2", "rviz2", {"__rviz_config": "bob_description/rviz/bob.rviz"}))
+    return nodes
+
+
+def _playback(args: dict[str, str]) -> list[NodeSpec]:
+    nodes = _common_nodes(args, {"reference_clip": args["clip"], "root_mode": args["root_mode"],
+                                 "reset_mode": "clip"})
+    nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
+                          {"controller": "clip_tracking", "clip": args["clip"]}))
+    return nodes
+
+
+PLAYBACK = App(
+    name="playback",
+    description="Bob tracks a reference clip with PD control (root carried on the clip's path), "
+                "the clip shown beside him as a ghost.",
+    arguments=COMMON + (
+        AppArg("clip", "walk", "reference clip: a shipped clip's name or a .clip.npz path"),
+        AppArg("root_mode", "reference", "reference (root held on the clip's path), fixed, or free"),
+    ),
+    build=_playback,
+)
+
+APPS: dict[str, App] = {app.name: app for app in (PLAYBACK,)}
+
+
+def parse_launch_args(items: list[str]) -> dict[str, str]:
+    """`name:=value` pairs, as `ros2 launch` takes them."""
+    out = {}
+    for item in items:
+        if ":=" not in item:
+            raise ValueError(f"launch arguments are name:=value, got {item!r}")
+        k, v = item.split(":=", 1)
+        out[k] = v
+    return out

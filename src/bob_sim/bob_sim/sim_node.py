@@ -1,0 +1,338 @@
+"""The simulation node: Bob's MuJoCo world on ROS 2 topics.
+
+Publishes /clock, /robot_description (latched), /joint_states, /tf (world ->
+pelvis and every URDF link, as robot_state_publisher would), /bob/state,
+/bob/events and /markers; with a reference clip also the ghost under the TF
+prefix `reference/` and /reference/joint_states. Takes PD targets on
+/bob/command, goals on /task_goal and resets on /bob/reset.
+
+Modes:
+- lockstep: one control step per command whose `step` matches the state it
+  answers; reproducible whatever the machine's speed. The last state is
+  re-sent every `lockstep_resend` s while no command comes (late controllers).
+- realtime: steps on a wall-clock timer at the control rate with the latest
+  command (zero-order hold), times `realtime_factor`.
+Bad input (a NaN or wrong-length command, an unknown reset mode, a bad goal, a
+missing clip) is refused with a logged reason and a REJECTED event; the
+simulation keeps running.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Optional
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import Marker, MarkerArray
+
+from bob_description.kinematics import UrdfKinematics
+from bob_description.model import default_urdf_path
+from bob_interfaces.msg import BobState, JointCommand, TaskEvent, TaskGoal
+from bob_interfaces.srv import ResetSim
+from bob_retarget.clip import ClipError, load_clip
+from bob_retarget.library import resolve_clip
+
+from . import topics
+from .ros_convert import event_msg, quaternion, point, state_msg, stamp, transform
+from .simulator import BobSimulator, CommandError
+from .tasks import Event, EventType, Goal, GoalError, GoalType
+from .world import WorldConfig
+
+SOURCE = "bob_sim"
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__("bob_sim")
+        self.declare_parameter("mode", "lockstep")
+        self.declare_parameter("reference_clip", "")
+        self.declare_parameter("root_mode", "free")
+        self.declare_parameter("reset_mode", "default")
+        self.declare_parameter("world_config", "")
+        self.declare_parameter("duration", 0.0)          # simulated seconds; 0 runs until stopped
+        self.declare_parameter("realtime_factor", 1.0)
+        self.declare_parameter("lockstep_resend", 0.5)   # wall seconds
+        self.declare_parameter("publish_reference", True)
+        # Lock-step waits (up to `wait_timeout` wall s) for this many /bob/state
+        # subscribers (controller, recorder) before its first step, so no step is missed.
+        self.declare_parameter("min_subscribers", 1)
+        self.declare_parameter("wait_timeout", 20.0)
+        p = lambda name: self.get_parameter(name).value  # noqa: E731
+
+        self.mode = p("mode")
+        if self.mode not in ("lockstep", "realtime"):
+            raise ValueError(f"parameter mode must be 'lockstep' or 'realtime', got {self.mode!r}")
+        self.duration = float(p("duration"))
+        self.publish_reference = bool(p("publish_reference"))
+        config = WorldConfig.load(p("world_config") or None)
+        self._pending_events: list[Event] = []
+        clip = self._load_clip(p("reference_clip")) if p("reference_clip") else None
+        root_mode = p("root_mode")
+        if root_mode == "reference" and clip is None:
+            self._reject(f"root_mode 'reference' needs a reference clip; using 'free'")
+            root_mode = "free"
+        self.sim = BobSimulator(config, root_mode=root_mode, reference=clip)
+        reset_mode = p("reset_mode") if clip is not None else "default"
+        self._pending_events.append(self.sim.reset(reset_mode))
+
+        self.urdf_text = default_urdf_path().read_text()
+        self.kin = UrdfKinematics(self.urdf_text)
+        self.joint_names = list(self.sim.layout.joint_names)
+        self.body_names = list(self.sim.layout.body_names)
+        self._index = {n: i for i, n in enumerate(self.joint_names)}
+        self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
+        self.goal_marker: Optional[Goal] = None
+        self.hit_marker: Optional[tuple[tuple, float]] = None
+
+        pub = lambda t, cls: self.create_publisher(cls, t.name, topics.qos(t))  # noqa: E731
+        self.pub_clock = pub(topics.CLOCK, Clock)
+        self.pub_description = pub(topics.ROBOT_DESCRIPTION, String)
+        self.pub_joints = pub(topics.JOINT_STATES, JointState)
+        self.pub_tf = pub(topics.TF, TFMessage)
+        self.pub_state = pub(topics.STATE, BobState)
+        self.pub_events = pub(topics.EVENTS, TaskEvent)
+        self.pub_markers = pub(topics.MARKERS, MarkerArray)
+        self.pub_ref_joints = pub(topics.REFERENCE_JOINT_STATES, JointState)
+        self.create_subscription(JointCommand, topics.COMMAND.name, self.on_command, topics.qos(topics.COMMAND))
+        self.create_subscription(TaskGoal, topics.TASK_GOAL.name, self.on_goal, topics.qos(topics.TASK_GOAL))
+        self.create_service(ResetSim, topics.RESET_SERVICE, self.on_reset)
+        self.pub_description.publish(String(data=self.urdf_text))
+
+        self.done = False
+        self._last_publish_wall = 0.0
+        self._started = False
+        self._created = time.monotonic()
+        self._ready_since = None
+        if self.mode == "realtime":
+            period = self.sim.control_dt / max(float(p("realtime_factor")), 1e-3)
+            self.create_timer(period, self.on_realtime_tick)
+        else:
+            self.create_timer(0.05, self.on_lockstep_watchdog)
+        self.get_logger().info(
+            f"Bob simulated in {self.mode} mode at {1 / self.sim.control_dt:.0f} Hz "
+            f"({self.sim.substeps} x {self.sim.model.opt.timestep * 1e3:.2f} ms), root {self.sim.root_mode}, "
+            f"reference clip {clip.name if clip else 'none'}")
+        if self.mode == "realtime":
+            self.publish_all()
+
+    # -- input -------------------------------------------------------------------
+    def _load_clip(self, name: str):
+        try:
+            return load_clip(resolve_clip(name))
+        except ClipError as exc:
+            self._reject(f"reference clip: {exc}")
+            return None
+
+    def _reject(self, why: str, goal_id: str = "") -> None:
+        self.get_logger().warning(f"rejected: {why}")
+        event = Event(EventType.REJECTED, why, goal_id)
+        if hasattr(self, "pub_events"):
+            self.pub_events.publish(event_msg(event, self.sim.time, SOURCE))
+        else:
+            self._pending_events.append(event)
+
+    def _targets_from(self, msg: JointCommand) -> np.ndarray:
+        if not msg.joint_names:
+            return self.sim.validate_command(msg.positions)
+        if len(msg.joint_names) != len(msg.positions):
+            raise CommandError(f"{len(msg.joint_names)} joint names but {len(msg.positions)} positions")
+        unknown = [n for n in msg.joint_names if n not in self._index]
+        if unknown:
+            raise CommandError(f"unknown joints {unknown[:4]}")
+        targets = self.targets.copy()
+        targets[[self._index[n] for n in msg.joint_names]] = msg.positions
+        return self.sim.validate_command(targets)
+
+    def on_command(self, msg: JointCommand) -> None:
+        if self.done or (self.mode == "lockstep" and not self._started):
+            return
+        try:
+            targets = self._targets_from(msg)
+        except CommandError as exc:
+            self._reject(f"command for step {msg.step}: {exc}")
+            return
+        self.targets = targets
+        if self.mode == "lockstep":
+            if msg.step != self.sim.step_count:
+                return      # a stale or duplicate answer: lock-step ignores it
+            self.advance()
+
+    def on_goal(self, msg: TaskGoal) -> None:
+        try:
+            if msg.header.frame_id not in ("", "world"):
+                raise GoalError(f"goal frame {msg.header.frame_id!r} is not 'world'")
+            goal = Goal.checked(msg.type, (msg.position.x, msg.position.y, msg.position.z), msg.radius,
+                                msg.limb, msg.min_speed, msg.timeout, msg.id, self.sim.config.strike)
+        except GoalError as exc:
+            self._reject(f"goal {msg.id!r}: {exc}", msg.id)
+            return
+        self.sim.set_goal(goal)
+        self.goal_marker = goal if goal.type != GoalType.NONE else None
+        kind = GoalType(goal.type).name.lower()
+        self.pub_events.publish(event_msg(Event(EventType.GOAL_SET, kind, goal.id, tuple(goal.position)),
+                                          self.sim.time, SOURCE))
+        self.publish_markers()
+
+    def on_reset(self, request: ResetSim.Request, response: ResetSim.Response):
+        try:
+            clip = load_clip(resolve_clip(request.clip)) if request.clip else None
+            event = self.sim.reset(request.mode, clip=clip, phase=request.phase)
+        except (ValueError, ClipError) as exc:
+            self._reject(f"reset: {exc}")
+            response.success, response.message = False, str(exc)
+            response.episode = self.sim.episode
+            return response
+        self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
+        self.pub_events.publish(event_msg(event, self.sim.time, SOURCE))
+        self.publish_all()
+        response.success, response.message, response.episode = True, event.detail, self.sim.episode
+        return response
+
+    # -- stepping --------------------------------------------------------------------
+    def advance(self) -> None:
+        events = self.sim.step(self.targets)
+        for e in events:
+            self.pub_events.publish(event_msg(e, self.sim.time, SOURCE))
+            if e.type in (EventType.HIT, EventType.SUCCESS, EventType.FAILED, EventType.TIMEOUT):
+                self.goal_marker = None
+                if e.type == EventType.HIT:
+                    self.hit_marker = (e.position, self.sim.time)
+        self.publish_all()
+        if self.duration > 0 and self.sim.time >= self.duration - 1e-9:
+            self.done = True
+            self.get_logger().info(f"reached duration {self.duration:g} s after {self.sim.step_count} steps")
+
+    def on_realtime_tick(self) -> None:
+        if not self.done:
+            self.advance()
+
+    def on_lockstep_watchdog(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        if not self._started:
+            wanted = int(self.get_parameter("min_subscribers").value)
+            if self.pub_state.get_subscription_count() >= wanted:
+                # Matched on /bob/state; give discovery of the other topics a moment.
+                self._ready_since = self._ready_since or now
+                if now - self._ready_since < 0.5:
+                    return
+            elif now - self._created < float(self.get_parameter("wait_timeout").value):
+                return
+            else:
+                self.get_logger().warning(f"starting with {self.pub_state.get_subscription_count()} of "
+                                          f"{wanted} /bob/state subscribers")
+            self._started = True
+            self.publish_all()
+            return
+        if now - self._last_publish_wall > float(self.get_parameter("lockstep_resend").value):
+            self.publish_state()
+
+    # -- output ------------------------------------------------------------------------
+    def publish_all(self) -> None:
+        for e in self._pending_events:
+            self.pub_events.publish(event_msg(e, self.sim.time, SOURCE))
+        self._pending_events.clear()
+        t = stamp(self.sim.time)
+        self.pub_clock.publish(Clock(clock=t))
+        s = self.sim.state()
+        js = JointState(name=self.joint_names, position=s.joint_pos.tolist(), velocity=s.joint_vel.tolist(),
+                        effort=self.sim.data.actuator_force[self.sim.layout.actuator_idx].tolist())
+        js.header.stamp = t
+        self.pub_joints.publish(js)
+        tfs = self._tf(s.root_pos, s.root_quat, s.joint_pos, t, "")
+        ref = self.sim.reference_pose() if self.publish_reference else None
+        if ref is not None:
+            tfs += self._tf(ref.root_pos, ref.root_quat, ref.joint_pos, t, topics.REFERENCE_PREFIX)
+            rjs = JointState(name=self.joint_names, position=ref.joint_pos.tolist(),
+                             velocity=ref.joint_vel.tolist())
+            rjs.header.stamp = t
+            self.pub_ref_joints.publish(rjs)
+        self.pub_tf.publish(TFMessage(transforms=tfs))
+        self.publish_markers()
+        self.publish_state(s)
+
+    def publish_state(self, s=None) -> None:
+        s = s or self.sim.state()
+        self.pub_state.publish(state_msg(s, self.joint_names, self.body_names))
+        self._last_publish_wall = time.monotonic()
+
+    def _tf(self, root_pos, root_quat, joint_pos, t, prefix: str) -> list:
+        root = np.eye(4)
+        root[:3, 3] = root_pos
+        w, x, y, z = root_quat
+        root[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+        out = [transform("world", self.kin.root, t, root, prefix)]
+        positions = dict(zip(self.joint_names, joint_pos))
+        out += [transform(parent, child, t, mat, prefix) for parent, child, mat in
+                self.kin.joint_transforms(positions)]
+        return out
+
+    def publish_markers(self) -> None:
+        t = stamp(self.sim.time)
+        markers = []
+        target = Marker(ns="target", id=0, type=Marker.SPHERE)
+        target.header.frame_id, target.header.stamp = "world", t
+        goal = self.goal_marker
+        if goal is None:
+            target.action = Marker.DELETE
+        else:
+            target.action = Marker.ADD
+            target.pose.position = point(goal.position)
+            target.pose.orientation = quaternion((1, 0, 0, 0))
+            d = 2 * goal.radius
+            if goal.type == GoalType.NAVIGATE:
+                target.type = Marker.CYLINDER
+                target.pose.position.z = 0.01
+                target.scale.x, target.scale.y, target.scale.z = d, d, 0.02
+            else:
+                target.scale.x = target.scale.y = target.scale.z = d
+            target.color.r, target.color.g, target.color.b, target.color.a = 0.9, 0.2, 0.2, 0.6
+        markers.append(target)
+        hit = Marker(ns="hit", id=0, type=Marker.SPHERE)
+        hit.header.frame_id, hit.header.stamp = "world", t
+        if self.hit_marker is not None and self.sim.time - self.hit_marker[1] < 1.0:
+            hit.action = Marker.ADD
+            hit.pose.position = point(self.hit_marker[0])
+            hit.pose.orientation = quaternion((1, 0, 0, 0))
+            hit.scale.x = hit.scale.y = hit.scale.z = 0.12
+            hit.color.r, hit.color.g, hit.color.b, hit.color.a = 0.1, 0.9, 0.2, 0.9
+        else:
+            hit.action = Marker.DELETE
+        markers.append(hit)
+        self.pub_markers.publish(MarkerArray(markers=markers))
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = SimNode()
+    except Exception as exc:  # a bad parameter: say so and exit non-zero, as launch expects
+        print(f"bob_sim: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        # Give subscribers (the recorder) a moment to take the last messages.
+        end = time.monotonic() + 0.5
+        while rclpy.ok() and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
