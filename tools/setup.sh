@@ -53,8 +53,10 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
 fi
 
 # -- 4. colcon build -------------------------------------------------------------
+set +u
 # shellcheck source=/dev/null
 source "$ROOT/tools/env.sh" --no-install
+set -u
 base_paths=(src)
 for pkg in vendor/*/; do
   name=$(basename "$pkg")

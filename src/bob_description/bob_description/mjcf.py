@@ -44,7 +44,7 @@ def build_mjcf(spec: BobSpec) -> str:
         ET.SubElement(body, "inertial", pos=fmt(inertial.com), mass=fmt(inertial.mass),
                       fullinertia=fmt([t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]], 8))
         for hinge in link.hinges:
-            ET.SubElement(body, "joint", name=hinge.name, axis=fmt(hinge.axis), range=fmt(hinge.range))
+            ET.SubElement(body, "joint", name=hinge.name, axis=fmt(hinge.axis), range=fmt(hinge.range, 10))
         for i, shape in enumerate(link.shapes):
             attrs = {"name": f"{link.name}_{i}", "material": link.material}
             if shape.type == "capsule":
@@ -63,7 +63,7 @@ def build_mjcf(spec: BobSpec) -> str:
             # Position servo with implicit damping (kv): stable at the large time steps
             # that training needs, where an explicit PD would need DeepMimic's 1.2 kHz.
             ET.SubElement(actuator, "position", name=hinge.name, joint=hinge.name,
-                          kp=fmt(link.pd.kp), kv=fmt(link.pd.kd), ctrlrange=fmt(hinge.range),
+                          kp=fmt(link.pd.kp), kv=fmt(link.pd.kd), ctrlrange=fmt(hinge.range, 10),
                           forcerange=fmt([-link.pd.torque, link.pd.torque]))
     keyframe = ET.SubElement(root, "keyframe")
     n = len(spec.hinges)

@@ -86,7 +86,7 @@ def build_urdf(spec: BobSpec) -> str:
             ET.SubElement(joint, "parent", link=parent)
             ET.SubElement(joint, "child", link=child)
             ET.SubElement(joint, "axis", xyz=fmt(hinge.axis))
-            ET.SubElement(joint, "limit", lower=fmt(hinge.range[0]), upper=fmt(hinge.range[1]),
+            ET.SubElement(joint, "limit", lower=fmt(hinge.range[0], 10), upper=fmt(hinge.range[1], 10),
                           effort=fmt(link.pd.torque), velocity=fmt(VELOCITY_LIMIT))
             ET.SubElement(joint, "dynamics", damping=fmt(spec.damping))
             parent = child

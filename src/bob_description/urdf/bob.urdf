@@ -150,7 +150,7 @@
     <parent link="pelvis" />
     <child link="chest_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-0.698132" upper="1.5708" effort="250" velocity="20" />
+    <limit lower="-0.6981317008" upper="1.570796327" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="chest_z_link" />
@@ -159,7 +159,7 @@
     <parent link="chest_y_link" />
     <child link="chest_z_link" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.0472" upper="1.0472" effort="250" velocity="20" />
+    <limit lower="-1.047197551" upper="1.047197551" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="chest_x" type="revolute">
@@ -167,7 +167,7 @@
     <parent link="chest_z_link" />
     <child link="torso" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.785398" upper="0.785398" effort="250" velocity="20" />
+    <limit lower="-0.7853981634" upper="0.7853981634" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="head">
@@ -235,7 +235,7 @@
     <parent link="torso" />
     <child link="neck_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-1.0472" upper="1.22173" effort="60" velocity="20" />
+    <limit lower="-1.047197551" upper="1.221730476" effort="60" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="neck_x_link" />
@@ -244,7 +244,7 @@
     <parent link="neck_y_link" />
     <child link="neck_x_link" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.785398" upper="0.785398" effort="60" velocity="20" />
+    <limit lower="-0.7853981634" upper="0.7853981634" effort="60" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="neck_z" type="revolute">
@@ -252,7 +252,7 @@
     <parent link="neck_x_link" />
     <child link="head" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.39626" upper="1.39626" effort="60" velocity="20" />
+    <limit lower="-1.396263402" upper="1.396263402" effort="60" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_thigh">
@@ -307,7 +307,7 @@
     <parent link="pelvis" />
     <child link="right_hip_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-2.61799" upper="0.698132" effort="300" velocity="20" />
+    <limit lower="-2.617993878" upper="0.6981317008" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_hip_z_link" />
@@ -316,7 +316,7 @@
     <parent link="right_hip_y_link" />
     <child link="right_hip_z_link" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.0472" upper="1.0472" effort="300" velocity="20" />
+    <limit lower="-1.047197551" upper="1.047197551" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="right_hip_x" type="revolute">
@@ -324,7 +324,7 @@
     <parent link="right_hip_z_link" />
     <child link="right_thigh" />
     <axis xyz="1 0 0" />
-    <limit lower="-1.39626" upper="0.610865" effort="300" velocity="20" />
+    <limit lower="-1.396263402" upper="0.6108652382" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_shin">
@@ -378,7 +378,7 @@
     <parent link="right_thigh" />
     <child link="right_shin" />
     <axis xyz="0 1 0" />
-    <limit lower="0" upper="2.79253" effort="250" velocity="20" />
+    <limit lower="0" upper="2.792526803" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_foot">
@@ -407,7 +407,7 @@
     <parent link="right_shin" />
     <child link="right_ankle_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-1.13446" upper="1.0472" effort="150" velocity="20" />
+    <limit lower="-1.134464014" upper="1.047197551" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_ankle_x_link" />
@@ -416,7 +416,7 @@
     <parent link="right_ankle_y_link" />
     <child link="right_ankle_x_link" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.698132" upper="0.698132" effort="150" velocity="20" />
+    <limit lower="-0.6981317008" upper="0.6981317008" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="right_ankle_z" type="revolute">
@@ -424,7 +424,7 @@
     <parent link="right_ankle_x_link" />
     <child link="right_foot" />
     <axis xyz="0 0 1" />
-    <limit lower="-0.785398" upper="0.785398" effort="150" velocity="20" />
+    <limit lower="-0.7853981634" upper="0.7853981634" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_upper_arm">
@@ -479,7 +479,7 @@
     <parent link="torso" />
     <child link="right_shoulder_x_link" />
     <axis xyz="1 0 0" />
-    <limit lower="-3.14159" upper="0.785398" effort="120" velocity="20" />
+    <limit lower="-3.141592654" upper="0.7853981634" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_shoulder_z_link" />
@@ -488,7 +488,7 @@
     <parent link="right_shoulder_x_link" />
     <child link="right_shoulder_z_link" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.74533" upper="1.74533" effort="120" velocity="20" />
+    <limit lower="-1.745329252" upper="1.745329252" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="right_shoulder_y" type="revolute">
@@ -496,7 +496,7 @@
     <parent link="right_shoulder_z_link" />
     <child link="right_upper_arm" />
     <axis xyz="0 1 0" />
-    <limit lower="-2.61799" upper="2.0944" effort="120" velocity="20" />
+    <limit lower="-2.617993878" upper="2.094395102" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_forearm">
@@ -550,7 +550,7 @@
     <parent link="right_upper_arm" />
     <child link="right_forearm" />
     <axis xyz="0 -1 0" />
-    <limit lower="0" upper="2.79253" effort="80" velocity="20" />
+    <limit lower="0" upper="2.792526803" effort="80" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="right_hand">
@@ -656,7 +656,7 @@
     <parent link="pelvis" />
     <child link="left_hip_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-2.61799" upper="0.698132" effort="300" velocity="20" />
+    <limit lower="-2.617993878" upper="0.6981317008" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_hip_z_link" />
@@ -665,7 +665,7 @@
     <parent link="left_hip_y_link" />
     <child link="left_hip_z_link" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.0472" upper="1.0472" effort="300" velocity="20" />
+    <limit lower="-1.047197551" upper="1.047197551" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="left_hip_x" type="revolute">
@@ -673,7 +673,7 @@
     <parent link="left_hip_z_link" />
     <child link="left_thigh" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.610865" upper="1.39626" effort="300" velocity="20" />
+    <limit lower="-0.6108652382" upper="1.396263402" effort="300" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_shin">
@@ -727,7 +727,7 @@
     <parent link="left_thigh" />
     <child link="left_shin" />
     <axis xyz="0 1 0" />
-    <limit lower="0" upper="2.79253" effort="250" velocity="20" />
+    <limit lower="0" upper="2.792526803" effort="250" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_foot">
@@ -756,7 +756,7 @@
     <parent link="left_shin" />
     <child link="left_ankle_y_link" />
     <axis xyz="0 1 0" />
-    <limit lower="-1.13446" upper="1.0472" effort="150" velocity="20" />
+    <limit lower="-1.134464014" upper="1.047197551" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_ankle_x_link" />
@@ -765,7 +765,7 @@
     <parent link="left_ankle_y_link" />
     <child link="left_ankle_x_link" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.698132" upper="0.698132" effort="150" velocity="20" />
+    <limit lower="-0.6981317008" upper="0.6981317008" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="left_ankle_z" type="revolute">
@@ -773,7 +773,7 @@
     <parent link="left_ankle_x_link" />
     <child link="left_foot" />
     <axis xyz="0 0 1" />
-    <limit lower="-0.785398" upper="0.785398" effort="150" velocity="20" />
+    <limit lower="-0.7853981634" upper="0.7853981634" effort="150" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_upper_arm">
@@ -828,7 +828,7 @@
     <parent link="torso" />
     <child link="left_shoulder_x_link" />
     <axis xyz="1 0 0" />
-    <limit lower="-0.785398" upper="3.14159" effort="120" velocity="20" />
+    <limit lower="-0.7853981634" upper="3.141592654" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_shoulder_z_link" />
@@ -837,7 +837,7 @@
     <parent link="left_shoulder_x_link" />
     <child link="left_shoulder_z_link" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.74533" upper="1.74533" effort="120" velocity="20" />
+    <limit lower="-1.745329252" upper="1.745329252" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <joint name="left_shoulder_y" type="revolute">
@@ -845,7 +845,7 @@
     <parent link="left_shoulder_z_link" />
     <child link="left_upper_arm" />
     <axis xyz="0 1 0" />
-    <limit lower="-2.61799" upper="2.0944" effort="120" velocity="20" />
+    <limit lower="-2.617993878" upper="2.094395102" effort="120" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_forearm">
@@ -899,7 +899,7 @@
     <parent link="left_upper_arm" />
     <child link="left_forearm" />
     <axis xyz="0 -1 0" />
-    <limit lower="0" upper="2.79253" effort="80" velocity="20" />
+    <limit lower="0" upper="2.792526803" effort="80" velocity="20" />
     <dynamics damping="1" />
   </joint>
   <link name="left_hand">

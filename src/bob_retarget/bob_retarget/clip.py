@@ -98,6 +98,36 @@ class Clip:
                             f"(missing {missing[:5]}{'...' if len(missing) > 5 else ''}, "
                             f"{len(self.joint_names)} given, {layout.num_joints} expected)")
 
+    def close_loop(self) -> dict:
+        """Make a looping clip's last frame equal its first, spreading the residual.
+
+        Captured cycles never close exactly (DeepMimic's walk is 0.46 rad off at one
+        shoulder); a jump at the seam would kick the simulated character every cycle.
+        The residual of each joint angle, of the root height and of the root rotation
+        is removed by a linear ramp over the clip, so no single frame changes much.
+        Returns the largest residuals removed.
+        """
+        if not self.loop:
+            return {}
+        w = np.linspace(0.0, 1.0, self.num_frames)[:, None]
+        joint_res = self.joint_pos[-1] - self.joint_pos[0]
+        self.joint_pos = self.joint_pos - w * joint_res
+        z_res = self.root_pos[-1, 2] - self.root_pos[0, 2]
+        self.root_pos[:, 2] -= w[:, 0] * z_res
+        q = _continuous_quats(self.root_quat)
+        # Residual rotation r with q[-1] = r * q[0]; apply r^-w to frame t.
+        r = _quat_mul(q[-1], q[0] * np.array([1, -1, -1, -1]))
+        rotvec = _quat_log_world(np.array([1.0, 0, 0, 0]), r)
+        angle = np.linalg.norm(rotvec)
+        for i in range(self.num_frames):
+            a = -w[i, 0] * rotvec
+            n = np.linalg.norm(a)
+            corr = np.concatenate([[np.cos(n / 2)], np.sin(n / 2) * a / n]) if n > 1e-12 else np.array([1.0, 0, 0, 0])
+            q[i] = _quat_mul(corr, q[i])
+        self.root_quat = q
+        return {"joint_rad": float(np.abs(joint_res).max()), "root_height_m": float(abs(z_res)),
+                "root_rotation_rad": float(angle)}
+
     # -- derived quantities ------------------------------------------------------
     def finalize(self, model: Optional[mujoco.MjModel] = None, layout: Optional[BobLayout] = None) -> "Clip":
         """Fill velocities, body poses and foot contacts from the pose tracks."""

@@ -8,7 +8,10 @@ to one. What changes:
   path is scaled by the leg-length ratio so steps keep their length relative to
   the legs (no foot sliding from a mismatched stride).
 - floor: after scaling, the whole clip is shifted vertically so Bob's lowest point
-  over the clip touches the floor (no penetration, no floating).
+  over the clip touches the floor (no penetration; stance feet may still hover up
+  to a few cm where DeepMimic's foot differs from Bob's: measured per clip).
+- loops: a looping clip is closed (its residual spread over the clip, see
+  Clip.close_loop) and joint angles are clamped into Bob's ranges.
 """
 from __future__ import annotations
 
@@ -102,11 +105,12 @@ def import_deepmimic(path: Path, fps: float = 30.0, name: Optional[str] = None) 
 
     scale = standing_height(spec) / DEEPMIMIC_LEG
     res = _resample(times, {"root_pos": root_pos * scale, "joint_pos": joint_pos}, fps, root_rot)
-    joint_pos, violations = clamp_to_limits(spec, res["joint_pos"])
     quat = res["root_rot"].as_quat()[:, [3, 0, 1, 2]]
     clip = Clip(name=name or path.stem.replace("humanoid3d_", ""), fps=fps, loop=loop,
                 joint_names=list(spec.joint_names), root_pos=res["root_pos"], root_quat=quat,
-                joint_pos=joint_pos)
+                joint_pos=res["joint_pos"])
+    loop_residual = clip.close_loop()
+    clip.joint_pos, violations = clamp_to_limits(spec, clip.joint_pos)
     # Floor: shift so the lowest point over the whole clip is exactly on the floor.
     _, _, low = forward_kinematics(model, layout, clip)
     clip.root_pos[:, 2] -= low["all"].min()
@@ -114,5 +118,5 @@ def import_deepmimic(path: Path, fps: float = 30.0, name: Optional[str] = None) 
     clip.provenance = {"source": path.name, "sha256": file_sha256(path), "importer": "deepmimic",
                        "mapping": "humanoid3d (identity joint map)",
                        "options": {"fps": fps, "root_scale": round(scale, 6)}}
-    clip.quality = {"joint_limit_excess_rad": violations}
+    clip.quality = {"joint_limit_excess_rad": violations, "loop_residual_removed": loop_residual}
     return clip

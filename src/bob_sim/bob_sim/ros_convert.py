@@ -12,8 +12,8 @@ from .tasks import Event
 
 
 def stamp(t: float) -> Time:
-    sec = int(np.floor(t))
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+    ns = int(round(t * 1e9))          # round once, then split: 5.9999999999 s is 6 s, not 5 s
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def stamp_to_sec(s: Time) -> float:

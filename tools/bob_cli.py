@@ -1,0 +1,43 @@
+"""Dispatch `./bob VERB ...` to the module that owns the verb.
+
+Each package keeps its own command-line entry points next to its code; this
+file is only the table of contents.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+VERBS = {
+    "demo": ("bob_sim.demo", "run the playback app headless: bag, report, video"),
+    "launch": ("bob_sim.runner", "run an app's nodes (what `ros2 launch bob_sim app_<APP>.launch.py` runs)"),
+    "view": ("bob_sim.bag_view", "draw a bag as RViz would (video and pictures)"),
+    "eval-bag": ("bob_sim.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
+    "bag-info": ("bob_sim.bag_cli", "topics, types, counts and duration of a bag"),
+    "bench": ("bob_sim.bench", "benchmarks: `bench sim` (physics and node lock-step rates)"),
+    "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
+    "description": ("bob_description.generate", "regenerate or check Bob's URDF and MJCF from his spec"),
+}
+
+
+def usage() -> str:
+    lines = ["usage: ./bob VERB [ARGS ...]", "", "verbs:"]
+    lines += [f"  {verb:12s} {help_}" for verb, (_, help_) in VERBS.items()]
+    lines += ["", "./bob VERB --help tells more."]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help", "help"):
+        print(usage())
+        return 0
+    verb = sys.argv[1]
+    if verb not in VERBS:
+        print(f"bob: unknown verb {verb!r}\n\n{usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(VERBS[verb][0])
+    return int(module.main(sys.argv[2:]) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
