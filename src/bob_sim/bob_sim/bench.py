@@ -1,0 +1,133 @@
+"""`./bob bench sim`: how fast Bob simulates on this machine.
+
+Prints, and writes as JSON (default results/bench_sim.json):
+- physics: control steps/s of one Bob world with a plain mj_step loop (1 thread),
+  and the batched bound with mujoco.rollout over many worlds (all cores);
+- core: BobSimulator.step + state() per second (what the sim node does per step
+  before ROS);
+- node: the simulation node's lock-step rate with a controller answering every
+  state (the playback app without recording), as a multiple of real time,
+  measured from the states a subscriber receives after a warm-up.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import threading
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .simulator import BobSimulator
+
+
+def bench_physics(seconds: float) -> dict:
+    sim = BobSimulator()
+    m, d = sim.model, sim.data
+    n = sim.substeps
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        mujoco.mj_step(m, d, nstep=n)
+        steps += 1
+    loop_rate = steps / (time.perf_counter() - start)
+
+    from mujoco import rollout
+    worlds, control_steps = 64, 30
+    state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_resetDataKeyframe(m, d, m.key("stand").id)
+    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    initial = np.tile(state0, (worlds, 1))
+    ctrl = np.zeros((worlds, control_steps * n, m.nu))
+    threads = os.cpu_count() or 1
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    with rollout.Rollout(nthread=threads) as r:
+        r.rollout(m, datas, initial, ctrl)            # warm-up
+        start = time.perf_counter()
+        r.rollout(m, datas, initial, ctrl)
+        elapsed = time.perf_counter() - start
+    return {"mj_step_loop_control_steps_per_s": loop_rate,
+            "mj_step_loop_physics_steps_per_s": loop_rate * n,
+            "rollout_control_steps_per_s": worlds * control_steps / elapsed,
+            "rollout_worlds": worlds, "rollout_threads": threads, "substeps": n}
+
+
+def bench_core(seconds: float) -> dict:
+    sim = BobSimulator()
+    rest = np.zeros(sim.num_joints)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        sim.step(rest)
+        sim.state()
+        steps += 1
+        if steps % 300 == 0:
+            sim.reset()
+    return {"core_control_steps_per_s": steps / (time.perf_counter() - start)}
+
+
+def bench_node(sim_seconds: float) -> dict:
+    import rclpy
+    from bob_interfaces.msg import BobState
+
+    from . import topics
+    from .runner import run_app
+
+    arrivals: list[tuple[int, float, float]] = []
+    rclpy.init()
+    node = rclpy.create_node("bob_bench")
+    node.create_subscription(BobState, topics.STATE.name,
+                             lambda m: arrivals.append((m.step, time.perf_counter(),
+                                                        m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
+                             topics.qos(topics.STATE))
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            rclpy.spin_once(node, timeout_sec=0.05)
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    with open(os.devnull, "w") as quiet:
+        status = run_app("playback", {"duration": str(sim_seconds), "mode": "lockstep"}, log=quiet)
+    stop.set()
+    spinner.join()
+    node.destroy_node()
+    rclpy.shutdown()
+    if status != 0 or len(arrivals) < 60:
+        raise RuntimeError(f"node benchmark failed (exit {status}, {len(arrivals)} states)")
+    warm = [a for a in arrivals if a[0] >= 30]
+    wall = warm[-1][1] - warm[0][1]
+    sim = warm[-1][2] - warm[0][2]
+    return {"node_lockstep_steps_per_s": (len(warm) - 1) / wall, "node_lockstep_realtime_factor": sim / wall,
+            "node_states_received": len(arrivals)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bob bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("what", choices=["sim"])
+    parser.add_argument("--seconds", type=float, default=3.0, help="wall seconds per in-process measure")
+    parser.add_argument("--sim-seconds", type=float, default=20.0, help="simulated seconds for the node measure")
+    parser.add_argument("--out", type=Path, default=Path("results") / "bench_sim.json")
+    args = parser.parse_args(argv)
+    results = {"machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+                           "python": platform.python_version(), "mujoco": mujoco.__version__},
+               "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    for name, fn, arg in (("physics", bench_physics, args.seconds), ("core", bench_core, args.seconds),
+                          ("node", bench_node, args.sim_seconds)):
+        print(f"[bench] {name} ...", flush=True)
+        results[name] = fn(arg)
+        for k, v in results[name].items():
+            print(f"  {k:40s} {v:12.1f}" if isinstance(v, float) else f"  {k:40s} {v:12d}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"[bench] wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
