@@ -15,18 +15,12 @@ from typing import Optional
 import mujoco
 import numpy as np
 
+from .paths import share_path
 from .spec import BobSpec, load_spec
 
 
 def default_mjcf_path() -> Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("bob_description")) / "mjcf" / "bob.xml"
-        if path.exists():
-            return path
-    except (ImportError, LookupError, ValueError):
-        pass
-    return Path(__file__).resolve().parent.parent / "mjcf" / "bob.xml"
+    return share_path("bob_description", "mjcf", "bob.xml", source_root=Path(__file__).resolve().parent.parent)
 
 
 def default_urdf_path() -> Path:

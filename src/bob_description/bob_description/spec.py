@@ -13,6 +13,8 @@ from typing import Optional
 
 import yaml
 
+from .paths import share_path
+
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0),
         "-x": (-1.0, 0.0, 0.0), "-y": (0.0, -1.0, 0.0), "-z": (0.0, 0.0, -1.0)}
 SHAPES = {"capsule", "sphere", "box"}
@@ -100,15 +102,7 @@ class BobSpec:
 
 
 def default_spec_path() -> Path:
-    """config/bob.yaml: the installed share directory if built, else the source tree."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("bob_description")) / "config" / "bob.yaml"
-        if path.exists():
-            return path
-    except (ImportError, LookupError, ValueError):
-        pass
-    return Path(__file__).resolve().parent.parent / "config" / "bob.yaml"
+    return share_path("bob_description", "config", "bob.yaml", source_root=Path(__file__).resolve().parent.parent)
 
 
 def load_spec(path: Optional[Path] = None) -> BobSpec:

@@ -3,18 +3,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from bob_description.paths import share_path
+
 from .clip import CLIP_SUFFIX, ClipError
 
 
 def clips_dir() -> Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("bob_retarget")) / "clips"
-        if path.is_dir():
-            return path
-    except (ImportError, LookupError, ValueError):
-        pass
-    return Path(__file__).resolve().parent.parent / "clips"
+    return share_path("bob_retarget", "clips", source_root=Path(__file__).resolve().parent.parent)
 
 
 def available_clips() -> dict[str, Path]:

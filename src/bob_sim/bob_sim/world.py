@@ -13,6 +13,7 @@ import mujoco
 import yaml
 
 from bob_description.model import default_mjcf_path
+from bob_description.paths import share_path
 
 FLOOR_GEOM = "floor"
 TARGET_BODY = "target"
@@ -85,14 +86,7 @@ class WorldConfig:
 
 
 def default_world_config() -> Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("bob_sim")) / "config" / "world.yaml"
-        if path.exists():
-            return path
-    except (ImportError, LookupError, ValueError):
-        pass
-    return Path(__file__).resolve().parent.parent / "config" / "world.yaml"
+    return share_path("bob_sim", "config", "world.yaml", source_root=Path(__file__).resolve().parent.parent)
 
 
 def build_world(config: WorldConfig, mjcf: Optional[Path] = None) -> mujoco.MjModel:
