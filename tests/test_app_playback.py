@@ -71,3 +71,13 @@ def test_the_bag_is_drawn_as_rviz_would(bag, tmp_path):
     assert len(frames) == pytest.approx(DURATION * 10 + 1, abs=1)
     # Bob is drawn: the picture is not just floor and sky.
     assert np.std(imageio.imread(paths["last"])[..., :3].astype(float)) > 5
+
+
+def test_realtime_mode_runs_the_same_graph(tmp_path):
+    path = tmp_path / "rt"
+    assert run_app("playback", {"duration": "1.0", "mode": "realtime", "record": str(path)}) == 0
+    steps = [m.step for _, _, _, m in read_bag(path, ["/bob/state"])]
+    # Real time holds the latest command between steps: every step is there, in order.
+    assert steps[-1] == 30 and steps == sorted(steps)
+    report = evaluate_bag(path)
+    assert report.falls == 0 and report.tracking_error_cm["root_relative"]["mean"] < 10.0

@@ -39,6 +39,8 @@ fi
 if [ ! -f "$VENV/.bob-cmake-fixed" ]; then
   log "pointing the wheels' CMake exports at this environment"
   "$VENV/bin/python" "$ROOT/tools/fix_wheel_paths.py" "$VENV"
+  # colcon expects every prefix on AMENT_PREFIX_PATH to have local_setup files.
+  for ext in sh bash; do [ -f "$VENV/local_setup.$ext" ] || echo "# the venv is an ament prefix; nothing to set up" > "$VENV/local_setup.$ext"; done
   touch "$VENV/.bob-cmake-fixed"
 fi
 
