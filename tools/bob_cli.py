@@ -14,10 +14,14 @@ VERBS = {
     "view": ("bob_sim.bag_view", "draw a bag as RViz would (video and pictures)"),
     "eval-bag": ("bob_sim.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
     "bag-info": ("bob_sim.bag_cli", "topics, types, counts and duration of a bag"),
-    "bench": ("bob_sim.bench", "benchmarks: `bench sim` (physics and node lock-step rates)"),
+    "bench": (None, "benchmarks: `bench sim` (physics, node lock-step rate), `bench retarget`, `bench train`"),
     "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
     "description": ("bob_description.generate", "regenerate or check Bob's URDF and MJCF from his spec"),
 }
+
+
+# `./bob bench TARGET`: each benchmark lives with the code it measures.
+BENCHES = {"sim": "bob_sim.bench", "retarget": "bob_retarget.bench", "train": "bob_policy.bench"}
 
 
 def usage() -> str:
@@ -35,6 +39,13 @@ def main() -> int:
     if verb not in VERBS:
         print(f"bob: unknown verb {verb!r}\n\n{usage()}", file=sys.stderr)
         return 2
+    if verb == "bench":
+        target = sys.argv[2] if len(sys.argv) > 2 else ""
+        if target not in BENCHES:
+            print(f"usage: ./bob bench {{{','.join(BENCHES)}}} [ARGS ...]", file=sys.stderr)
+            return 2
+        module = importlib.import_module(BENCHES[target])
+        return int(module.main(sys.argv[3:]) or 0)
     module = importlib.import_module(VERBS[verb][0])
     return int(module.main(sys.argv[2:]) or 0)
 

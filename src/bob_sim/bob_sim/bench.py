@@ -107,9 +107,8 @@ def bench_node(sim_seconds: float) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bob bench", description=__doc__,
+    parser = argparse.ArgumentParser(prog="bob bench sim", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=["sim"])
     parser.add_argument("--seconds", type=float, default=3.0, help="wall seconds per in-process measure")
     parser.add_argument("--sim-seconds", type=float, default=20.0, help="simulated seconds for the node measure")
     parser.add_argument("--out", type=Path, default=Path("results") / "bench_sim.json")
