@@ -15,6 +15,8 @@ VERBS = {
     "eval-bag": ("bob_sim.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
     "bag-info": ("bob_sim.bag_cli", "topics, types, counts and duration of a bag"),
     "bench": (None, "benchmarks: `bench sim` (physics, node lock-step rate), `bench retarget`, `bench train`"),
+    "train": ("bob_policy.training", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),
+    "eval": ("bob_policy.evaluation", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
     "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
     "description": ("bob_description.generate", "regenerate or check Bob's URDF and MJCF from his spec"),
 }

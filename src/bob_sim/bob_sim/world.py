@@ -90,6 +90,11 @@ def default_world_config() -> Path:
 
 
 def build_world(config: WorldConfig, mjcf: Optional[Path] = None) -> mujoco.MjModel:
+    return world_spec(config, mjcf).compile()
+
+
+def world_spec(config: WorldConfig, mjcf: Optional[Path] = None) -> mujoco.MjSpec:
+    """The world as an editable MjSpec (training adds its sensors before compiling)."""
     spec = mujoco.MjSpec.from_file(str(mjcf or default_mjcf_path()))
     opt = spec.option
     opt.timestep = config.physics.timestep
@@ -119,4 +124,4 @@ def build_world(config: WorldConfig, mjcf: Optional[Path] = None) -> mujoco.MjMo
                     contype=0, conaffinity=0, rgba=[0.9, 0.2, 0.2, 0.5], group=2)
     spec.visual.global_.offwidth = max(config.render_width, 640)
     spec.visual.global_.offheight = max(config.render_height, 480)
-    return spec.compile()
+    return spec

@@ -1,0 +1,126 @@
+"""Policy checkpoints: weights as safetensors (no pickle, ever) plus JSON metadata.
+
+A checkpoint folder holds
+  policy.safetensors   the actor-critic's tensors (normaliser included)
+  policy.json          what is needed to use it and to trust it: observation and
+                       action layout, clip and task, network shape, training
+                       command, seed, samples, wall-clock, metrics, code version
+  optimizer.safetensors  Adam's moments, to resume training (not needed to run it)
+Loading checks the metadata against what the caller expects (observation size,
+Bob's joints) and refuses a mismatch with a clear error.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+FORMAT_VERSION = 1
+WEIGHTS, META, OPTIMIZER = "policy.safetensors", "policy.json", "optimizer.safetensors"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is missing, corrupt, or made for something else."""
+
+
+def code_version() -> str:
+    try:
+        root = Path(__file__).resolve().parents[3]
+        out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"], capture_output=True,
+                             text=True, timeout=5)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _atomic_write(path: Path, write) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def save_checkpoint(folder: Path, model: torch.nn.Module, meta: dict,
+                    optimizer: Optional[torch.optim.Optimizer] = None) -> Path:
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tensors = {k: v.detach().contiguous().clone() for k, v in model.state_dict().items()}
+    _atomic_write(folder / WEIGHTS, lambda p: save_file(tensors, p))
+    if optimizer is not None:
+        state = optimizer.state_dict()
+        flat = {f"{i}.{k}": (v if torch.is_tensor(v) else torch.tensor(v)).contiguous()
+                for i, s in state["state"].items() for k, v in s.items()}
+        groups = json.dumps(state["param_groups"])
+        _atomic_write(folder / OPTIMIZER, lambda p: save_file(flat, p, metadata={"param_groups": groups}))
+    meta = {"format_version": FORMAT_VERSION, "code_version": code_version(), **meta}
+    _atomic_write(folder / META, lambda p: Path(p).write_text(json.dumps(meta, indent=2) + "\n"))
+    return folder
+
+
+def read_meta(folder: Path) -> dict:
+    folder = Path(folder)
+    path = folder / META
+    if not path.exists():
+        raise CheckpointError(f"no checkpoint at {folder} (missing {META})")
+    try:
+        meta = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"{path}: corrupt metadata ({exc})") from None
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(f"{path}: format version {meta.get('format_version')}, expected {FORMAT_VERSION}")
+    return meta
+
+
+def load_weights(folder: Path) -> dict[str, torch.Tensor]:
+    path = Path(folder) / WEIGHTS
+    if not path.exists():
+        raise CheckpointError(f"no weights at {path}")
+    try:
+        return load_file(str(path))
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise CheckpointError(f"{path}: corrupt weights ({exc})") from None
+
+
+def check_compatible(meta: dict, num_obs: int, joint_names: list[str], where: str) -> None:
+    obs = meta.get("observation", {}).get("size")
+    if obs != num_obs:
+        raise CheckpointError(f"{where}: policy expects {obs} observations, this environment gives {num_obs}")
+    joints = meta.get("action", {}).get("joint_names")
+    if joints != list(joint_names):
+        n = len(joints) if joints else 0
+        raise CheckpointError(f"{where}: policy was trained for {n} joints {joints[:3] if joints else []}..., "
+                              f"Bob has {len(joint_names)}")
+
+
+def load_into(model: torch.nn.Module, folder: Path) -> None:
+    tensors = load_weights(folder)
+    try:
+        model.load_state_dict(tensors, strict=True)
+    except RuntimeError as exc:
+        raise CheckpointError(f"{folder}: weights do not fit the network ({str(exc).splitlines()[0]})") from None
+
+
+def load_optimizer(optimizer: torch.optim.Optimizer, folder: Path) -> bool:
+    path = Path(folder) / OPTIMIZER
+    if not path.exists():
+        return False
+    from safetensors import safe_open
+    with safe_open(str(path), framework="pt") as f:
+        groups = json.loads(f.metadata()["param_groups"])
+        state: dict = {}
+        for key in f.keys():
+            i, name = key.split(".", 1)
+            state.setdefault(int(i), {})[name] = f.get_tensor(key)
+    optimizer.load_state_dict({"state": state, "param_groups": groups})
+    return True

@@ -1,0 +1,121 @@
+"""`./bob eval POLICY`: deterministic episodes, measured the way DESIGN.md defines.
+
+Episode k starts on reference frame round(k * F / N) (evenly spread phases, so the
+N episodes differ but every run is the same), the policy acts with its mean,
+and each episode runs `--seconds` or until Bob falls. Reported: tracking error
+in cm (root-relative and global, mean over frames and bodies while alive),
+survival (episodes without a fall), cycles completed; written as JSON (and into
+the checkpoint's metadata with --record), optionally a video of episode 0.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
+
+from .checkpoint import CheckpointError, read_meta, save_checkpoint
+from .policy import LoadedPolicy
+
+
+def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Optional[Path] = None) -> dict:
+    meta = read_meta(folder)
+    env_cfg = dict(meta["config"]["env"])
+    env_cfg.pop("reward", None)
+    cfg = ImitationConfig.from_dict({**env_cfg, "num_envs": episodes, "episode_start_s": seconds + 1,
+                                     "episode_end_s": seconds + 1})
+    env = ImitationEnv(cfg)
+    policy = LoadedPolicy(folder, env.num_obs, list(env.layout.joint_names))
+    frames = np.round(np.arange(episodes) * env.ref.num_frames / episodes).astype(int) % max(env.ref.num_frames - 1, 1)
+    obs = env.reset_at(frames)
+    steps = int(round(seconds / env.world.control_dt))
+    alive = np.ones(episodes, dtype=bool)
+    fell_at = np.full(episodes, np.nan)
+    err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
+    images = []
+    renderer = _renderer(env) if video else None
+    for t in range(steps):
+        obs, _, done, info = env.step(policy.act(obs), auto_reset=False)
+        e = info["tracking_error"]
+        err_local += np.where(alive, e["root_relative"], 0.0)
+        err_global += np.where(alive, e["global"], 0.0)
+        count += alive
+        newly = alive & (info["fell"] | info["nan"])
+        fell_at[newly] = (t + 1) * env.world.control_dt
+        alive &= ~newly
+        if not env.ref.loop and (env.frame >= env.ref.num_frames - 1).all():
+            break       # a one-shot clip ends; its end is not a fall
+        if renderer is not None:
+            images.append(_frame(env, renderer))
+    env.close()
+    n_cycles = (steps * env.world.control_dt) / (env.ref.num_frames * env.world.control_dt)
+    survived = int(np.sum(np.isnan(fell_at)))
+    result = {
+        "policy": str(folder), "clip": meta["clip"]["name"], "episodes": episodes, "seconds": seconds,
+        "tracking_error_cm": {"root_relative": float((err_local / np.maximum(count, 1)).mean() * 100),
+                              "global": float((err_global / np.maximum(count, 1)).mean() * 100)},
+        "survival": {"episodes_without_fall": survived, "rate": survived / episodes,
+                     "fall_times_s": [None if np.isnan(f) else round(float(f), 2) for f in fell_at]},
+        "cycles_per_episode": round(float(n_cycles), 2),
+    }
+    if video and images:
+        import imageio.v2 as imageio
+        video.parent.mkdir(parents=True, exist_ok=True)
+        imageio.mimwrite(video, images, fps=30, macro_block_size=1)
+        result["video"] = str(video)
+    return result
+
+
+def _renderer(env):
+    import mujoco
+    return mujoco.Renderer(env.world.model, 360, 480), mujoco.MjData(env.world.model)
+
+
+def _frame(env, renderer_and_data):
+    import mujoco
+    renderer, data = renderer_and_data
+    mujoco.mj_setState(env.world.model, data, env.world.state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mujoco.mj_forward(env.world.model, data)
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.distance, cam.azimuth, cam.elevation = 4.0, 135.0, -15.0
+    cam.lookat[:] = (data.qpos[0], data.qpos[1], 0.9)
+    renderer.update_scene(data, cam)
+    return renderer.render().copy()
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="bob eval", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("policy", type=Path, help="checkpoint folder (policy.json + policy.safetensors)")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--video", type=Path, default=None)
+    parser.add_argument("--json", type=Path, default=None, help="write the metrics here too")
+    parser.add_argument("--record", action="store_true", help="store the metrics in the checkpoint's policy.json")
+    args = parser.parse_args(argv)
+    try:
+        result = evaluate(args.policy, args.episodes, args.seconds, args.video)
+    except (CheckpointError, ValueError) as exc:
+        print(f"bob eval: {exc}", file=sys.stderr)
+        return 2
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(text + "\n")
+    if args.record:
+        meta_path = args.policy / "policy.json"
+        meta = json.loads(meta_path.read_text())
+        meta.setdefault("metrics", {})["eval"] = result
+        meta_path.write_text(json.dumps(meta, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,46 @@
+"""A trained policy loaded for use: checkpoint -> network -> actions. No pickle."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .checkpoint import CheckpointError, check_compatible, load_into, read_meta
+from .ppo.networks import ActorCritic
+
+
+class LoadedPolicy:
+    def __init__(self, folder: Path, num_obs: int, joint_names: list[str]):
+        self.folder = Path(folder)
+        self.meta = read_meta(self.folder)
+        check_compatible(self.meta, num_obs, joint_names, str(self.folder))
+        net = self.meta.get("network", {})
+        self.model = ActorCritic(num_obs, len(joint_names), tuple(net.get("actor_hidden", (512, 256))),
+                                 tuple(net.get("critic_hidden", (512, 256))))
+        load_into(self.model, self.folder)
+        self.model.eval()
+
+    @property
+    def clip(self) -> str:
+        return self.meta["clip"]["name"]
+
+    @property
+    def action_scale(self) -> float:
+        return float(self.meta["action"]["action_scale"])
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Deterministic actions (the Gaussian's mean) for a batch of observations."""
+        obs = np.asarray(obs, dtype=np.float32)
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation has NaN/inf values; refusing to act on it")
+        return self.model.act(torch.from_numpy(np.atleast_2d(obs)), deterministic=True).numpy()
+
+
+def clip_from_meta(folder: Path) -> str:
+    meta = read_meta(folder)
+    try:
+        return meta["clip"]["name"]
+    except KeyError:
+        raise CheckpointError(f"{folder}: metadata names no clip") from None

@@ -1,0 +1,98 @@
+"""The PPO update: clipped surrogate, clipped value loss, adaptive learning rate by KL."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from bob_sim.config import from_mapping
+
+from .networks import ActorCritic
+from .storage import RolloutStorage
+
+
+@dataclass
+class PPOConfig:
+    steps_per_env: int = 64
+    epochs: int = 5
+    num_minibatches: int = 4
+    gamma: float = 0.95             # DeepMimic: 0.95 imitation, 0.99 tasks
+    lam: float = 0.95
+    clip: float = 0.2
+    learning_rate: float = 3e-4
+    desired_kl: float = 0.01        # the learning rate adapts to keep KL near this (rsl_rl's schedule)
+    value_coef: float = 1.0
+    entropy_coef: float = 0.0
+    max_grad_norm: float = 1.0
+    actor_hidden: tuple = (512, 256)
+    critic_hidden: tuple = (512, 256)
+    init_std: float = 0.3
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PPOConfig":
+        return from_mapping(cls, d, "ppo")
+
+
+class PPO:
+    def __init__(self, model: ActorCritic, cfg: PPOConfig):
+        self.model, self.cfg = model, cfg
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
+        self.learning_rate = cfg.learning_rate
+
+    def _adapt_learning_rate(self, kl: float) -> None:
+        """rsl_rl's KL schedule, applied once per epoch on the epoch's mean KL.
+
+        Adapting after every minibatch (as rsl_rl does) reads the KL accumulated
+        since the iteration began, so late minibatches always look too far and the
+        rate ratchets down; measured here, it settled 4x below what the KL target
+        allows (2.6e-5 against about 1e-4).
+        """
+        cfg = self.cfg
+        if cfg.desired_kl <= 0:
+            return
+        if kl > 2.0 * cfg.desired_kl:
+            self.learning_rate = max(1e-5, self.learning_rate / 1.5)
+        elif kl < 0.5 * cfg.desired_kl:
+            self.learning_rate = min(1e-3, self.learning_rate * 1.5)
+        for g in self.optimizer.param_groups:
+            g["lr"] = self.learning_rate
+
+    def update(self, storage: RolloutStorage) -> dict[str, float]:
+        cfg, model = self.cfg, self.model
+        stats = {"policy_loss": 0.0, "value_loss": 0.0, "kl": 0.0, "clip_fraction": 0.0}
+        count = 0
+        epoch_kl: list[float] = []
+        for obs, actions, old_log_probs, old_values, adv, returns in storage.minibatches(cfg.num_minibatches,
+                                                                                           cfg.epochs):
+            obs_n = model.normalizer(obs)
+            dist = model.distribution(obs_n)
+            log_probs = dist.log_prob(actions).sum(-1)
+            values = model.critic(obs_n).squeeze(-1)
+            with torch.no_grad():
+                ratio_log = log_probs - old_log_probs
+                kl = ((ratio_log.exp() - 1) - ratio_log).mean()     # an unbiased, low-variance KL estimate
+            epoch_kl.append(float(kl))
+            if len(epoch_kl) == cfg.num_minibatches:
+                self._adapt_learning_rate(sum(epoch_kl) / len(epoch_kl))
+                epoch_kl = []
+            ratio = torch.exp(log_probs - old_log_probs)
+            surrogate = torch.min(ratio * adv, torch.clamp(ratio, 1 - cfg.clip, 1 + cfg.clip) * adv)
+            policy_loss = -surrogate.mean()
+            clipped = old_values + torch.clamp(values - old_values, -cfg.clip, cfg.clip)
+            value_loss = torch.max((values - returns) ** 2, (clipped - returns) ** 2).mean()
+            entropy = dist.entropy().sum(-1).mean()
+            loss = policy_loss + cfg.value_coef * value_loss - cfg.entropy_coef * entropy
+            self.optimizer.zero_grad()
+            loss.backward()
+            nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
+            self.optimizer.step()
+            stats["policy_loss"] += policy_loss.item()
+            stats["value_loss"] += value_loss.item()
+            stats["kl"] += float(kl)
+            stats["clip_fraction"] += float(((ratio - 1).abs() > cfg.clip).float().mean())
+            count += 1
+        out = {k: v / max(count, 1) for k, v in stats.items()}
+        out["learning_rate"] = self.learning_rate
+        out["action_std"] = model.log_std.detach().exp().mean().item()
+        return out

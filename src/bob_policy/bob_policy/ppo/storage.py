@@ -1,0 +1,48 @@
+"""Rollout storage with generalised advantage estimation."""
+from __future__ import annotations
+
+import torch
+
+
+class RolloutStorage:
+    def __init__(self, steps: int, num_envs: int, num_obs: int, num_actions: int):
+        self.steps, self.num_envs = steps, num_envs
+        self.obs = torch.zeros(steps, num_envs, num_obs)
+        self.actions = torch.zeros(steps, num_envs, num_actions)
+        self.log_probs = torch.zeros(steps, num_envs)
+        self.values = torch.zeros(steps, num_envs)
+        self.rewards = torch.zeros(steps, num_envs)
+        self.dones = torch.zeros(steps, num_envs)
+        self.advantages = torch.zeros(steps, num_envs)
+        self.returns = torch.zeros(steps, num_envs)
+        self.t = 0
+
+    def add(self, obs, actions, log_probs, values, rewards, dones) -> None:
+        t = self.t
+        self.obs[t], self.actions[t], self.log_probs[t] = obs, actions, log_probs
+        self.values[t], self.rewards[t], self.dones[t] = values, rewards, dones
+        self.t += 1
+
+    def compute_returns(self, last_values: torch.Tensor, gamma: float, lam: float) -> None:
+        gae = torch.zeros(self.num_envs)
+        for t in reversed(range(self.steps)):
+            next_values = last_values if t == self.steps - 1 else self.values[t + 1]
+            not_done = 1.0 - self.dones[t]
+            delta = self.rewards[t] + gamma * next_values * not_done - self.values[t]
+            gae = delta + gamma * lam * not_done * gae
+            self.advantages[t] = gae
+        self.returns = self.advantages + self.values
+        adv = self.advantages
+        self.advantages = (adv - adv.mean()) / (adv.std() + 1e-8)
+        self.t = 0
+
+    def minibatches(self, num_minibatches: int, epochs: int):
+        n = self.steps * self.num_envs
+        flat = [x.reshape(n, *x.shape[2:]) for x in (self.obs, self.actions, self.log_probs, self.values,
+                                                     self.advantages, self.returns)]
+        size = n // num_minibatches
+        for _ in range(epochs):
+            perm = torch.randperm(n)
+            for i in range(num_minibatches):
+                idx = perm[i * size:(i + 1) * size]
+                yield [x[idx] for x in flat]

@@ -1,0 +1,226 @@
+"""Train a policy: `./bob train CONFIG [--out DIR] [--resume]`.
+
+A config (YAML) has three sections: `env` (bob_sim.envs ImitationConfig), `ppo`
+(PPOConfig) and `run` (budget, seed, checkpointing). Progress goes to the
+screen and to TensorBoard (`<out>/tb`); a checkpoint is written every
+`checkpoint_every` iterations and at the end, and `--resume` continues from
+the last one (samples, wall-clock, learning rate and the curriculum carry on).
+"""
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import torch
+import yaml
+
+from bob_sim.config import from_mapping
+from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
+
+from .checkpoint import CheckpointError, check_compatible, load_into, load_optimizer, read_meta, save_checkpoint
+from .ppo.algorithm import PPO, PPOConfig
+from .ppo.networks import ActorCritic
+from .ppo.storage import RolloutStorage
+
+
+@dataclass
+class RunConfig:
+    max_samples: float = 30e6
+    max_wall_s: float = 7200.0
+    seed: int = 0
+    checkpoint_every: int = 20       # iterations
+    torch_threads: int = 2
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "RunConfig":
+        return from_mapping(cls, d, "run")
+
+
+@dataclass
+class TrainConfig:
+    name: str
+    env: ImitationConfig
+    ppo: PPOConfig
+    run: RunConfig
+    source: str = ""
+
+    @classmethod
+    def load(cls, path: Path) -> "TrainConfig":
+        data = yaml.safe_load(Path(path).read_text()) or {}
+        unknown = set(data) - {"name", "env", "ppo", "run"}
+        if unknown:
+            raise ValueError(f"{path}: unknown sections {sorted(unknown)}")
+        run = RunConfig.from_dict(data.get("run", {}))
+        env = ImitationConfig.from_dict({**data.get("env", {}), "seed": run.seed})
+        return cls(name=data.get("name", Path(path).stem), env=env, ppo=PPOConfig.from_dict(data.get("ppo", {})),
+                   run=run, source=str(path))
+
+
+def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
+    return {
+        "kind": "ppo_imitation",
+        "name": cfg.name,
+        "observation": {"size": env.num_obs, "builder": "bob_sim.envs.observations.ObservationBuilder"},
+        "action": {"joint_names": list(env.layout.joint_names), "mode": "residual",
+                   "action_scale": cfg.env.action_scale},
+        "clip": {"name": env.clip.name, "sha256": env.clip.provenance.get("sha256", ""),
+                 "source": env.clip.provenance.get("source", ""), "fps": env.clip.fps, "loop": env.clip.loop},
+        "task": "imitation",
+        "network": {"actor_hidden": list(cfg.ppo.actor_hidden), "critic_hidden": list(cfg.ppo.critic_hidden)},
+        "config": {"env": asdict(cfg.env), "ppo": asdict(cfg.ppo), "run": asdict(cfg.run)},
+    }
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig, out: Path, resume: bool = False):
+        self.cfg, self.out = cfg, Path(out)
+        torch.manual_seed(cfg.run.seed)
+        np.random.seed(cfg.run.seed)
+        torch.set_num_threads(cfg.run.torch_threads)
+        self.env = ImitationEnv(cfg.env)
+        p = cfg.ppo
+        self.model = ActorCritic(self.env.num_obs, self.env.num_actions, p.actor_hidden, p.critic_hidden, p.init_std)
+        self.ppo = PPO(self.model, p)
+        self.storage = RolloutStorage(p.steps_per_env, self.env.num_envs, self.env.num_obs, self.env.num_actions)
+        self.samples, self.iterations, self.wall = 0, 0, 0.0
+        self.history: list[dict] = []
+        if resume:
+            self._resume()
+        from torch.utils.tensorboard import SummaryWriter
+        self.tb = SummaryWriter(str(self.out / "tb"))
+
+    def _resume(self) -> None:
+        folder = self.out / "latest"
+        meta = read_meta(folder)
+        check_compatible(meta, self.env.num_obs, list(self.env.layout.joint_names), str(folder))
+        load_into(self.model, folder)
+        load_optimizer(self.ppo.optimizer, folder)
+        t = meta["training"]
+        self.samples, self.iterations, self.wall = int(t["samples"]), int(t["iterations"]), float(t["wall_s"])
+        self.ppo.learning_rate = float(t.get("learning_rate", self.ppo.learning_rate))
+        self.env.samples = self.samples
+        self.history = t.get("history", [])
+        print(f"[train] resumed {folder}: {self.samples / 1e6:.2f} M samples, {self.wall / 60:.1f} min", flush=True)
+
+    def save(self, command: str) -> Path:
+        meta = policy_metadata(self.cfg, self.env)
+        meta["training"] = {"samples": self.samples, "iterations": self.iterations, "wall_s": round(self.wall, 1),
+                            "seed": self.cfg.run.seed, "command": command, "learning_rate": self.ppo.learning_rate,
+                            "machine": f"{torch.get_num_threads()} torch threads, {self.env.world.nthread} physics threads",
+                            "history": self.history[-200:]}
+        meta["metrics"] = {"training": self.history[-1] if self.history else {}}
+        return save_checkpoint(self.out / "latest", self.model, meta, self.ppo.optimizer)
+
+    def train(self, command: str) -> Path:
+        cfg, env, model = self.cfg, self.env, self.model
+        obs = torch.as_tensor(env.reset(), dtype=torch.float32)
+        if self.samples == 0:
+            model.normalizer.update(obs)
+        ep_len = np.zeros(env.num_envs)
+        start = time.monotonic() - self.wall
+        last_print = 0.0
+        while self.samples < cfg.run.max_samples and self.wall < cfg.run.max_wall_s:
+            t0 = time.monotonic()
+            rewards, track, falls, ended_len, terms = [], [], 0, [], {}
+            with torch.no_grad():
+                for _ in range(cfg.ppo.steps_per_env):
+                    action, log_prob, value = model.act(obs)
+                    next_obs, reward, done, info = env.step(action.numpy())
+                    r = torch.as_tensor(reward, dtype=torch.float32)
+                    # Time limits are not failures: bootstrap them with the current value.
+                    r = r + cfg.ppo.gamma * value * torch.as_tensor(info["time_up"], dtype=torch.float32)
+                    self.storage.add(obs, action, log_prob, value, r, torch.as_tensor(done, dtype=torch.float32))
+                    obs = torch.as_tensor(next_obs, dtype=torch.float32)
+                    rewards.append(reward.mean())
+                    track.append(info["tracking_error"]["root_relative"].mean())
+                    falls += int(info["fell"].sum())
+                    ep_len += 1
+                    ended_len += ep_len[done].tolist()
+                    ep_len[done] = 0
+                    for k, v in info["terms"].items():
+                        terms[k] = terms.get(k, 0.0) + float(v.mean()) / cfg.ppo.steps_per_env
+                last_values = model.value(obs)
+            self.storage.compute_returns(last_values, cfg.ppo.gamma, cfg.ppo.lam)
+            collect = time.monotonic() - t0
+            stats = self.ppo.update(self.storage)
+            # The normaliser moves only between iterations: were it updated while acting,
+            # the stored log-probabilities would not match the policy being updated, and
+            # the KL schedule would read that mismatch as a too-large step.
+            model.normalizer.update(self.storage.obs.reshape(-1, env.num_obs))
+            self.iterations += 1
+            n = cfg.ppo.steps_per_env * env.num_envs
+            self.samples += n
+            self.wall = time.monotonic() - start
+            row = {"iteration": self.iterations, "samples": self.samples, "wall_s": round(self.wall, 1),
+                   "samples_per_s": round(n / (time.monotonic() - t0), 1),
+                   "reward": round(float(np.mean(rewards)), 4),
+                   "episode_len_s": round(float(np.mean(ended_len)) * env.world.control_dt, 3) if ended_len else None,
+                   "falls": falls, "tracking_error_cm": round(float(np.mean(track)) * 100, 2),
+                   "max_episode_s": round(env.max_episode_steps() * env.world.control_dt, 2),
+                   "collect_s": round(collect, 2), **{k: round(v, 4) for k, v in stats.items()}}
+            self.history.append(row)
+            for k, v in row.items():
+                if isinstance(v, (int, float)) and k != "iteration":
+                    self.tb.add_scalar(f"train/{k}", v, self.samples)
+            for k, v in terms.items():
+                self.tb.add_scalar(f"reward/{k}", v, self.samples)
+            if time.monotonic() - last_print > 10 or self.iterations == 1:
+                last_print = time.monotonic()
+                frac = max(self.samples / cfg.run.max_samples, self.wall / cfg.run.max_wall_s)
+                print(f"[train {cfg.name}] it {self.iterations:5d}  {self.samples / 1e6:7.2f} M  "
+                      f"{frac * 100:5.1f} %  {row['samples_per_s']:7.0f} samples/s  reward {row['reward']:.3f}  "
+                      f"track {row['tracking_error_cm']:5.2f} cm  falls {falls:4d}  "
+                      f"ep {row['episode_len_s'] or 0:5.2f}/{row['max_episode_s']:5.2f} s  "
+                      f"lr {stats['learning_rate']:.1e}  std {stats['action_std']:.3f}", flush=True)
+            if self.iterations % cfg.run.checkpoint_every == 0:
+                self.save(command)
+        path = self.save(command)
+        self.tb.close()
+        env.close()
+        print(f"[train {cfg.name}] done: {self.samples / 1e6:.2f} M samples in {self.wall / 60:.1f} min -> {path}",
+              flush=True)
+        return path
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="bob train", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config", type=Path)
+    parser.add_argument("--out", type=Path, default=None, help="run folder (default: runs/train/<name>)")
+    parser.add_argument("--resume", action="store_true", help="continue from <out>/latest")
+    parser.add_argument("--max-samples", type=float, default=None)
+    parser.add_argument("--max-wall-s", type=float, default=None)
+    parser.add_argument("--num-envs", type=int, default=None)
+    args = parser.parse_args(argv)
+    try:
+        cfg = TrainConfig.load(args.config)
+    except (OSError, ValueError, TypeError) as exc:
+        print(f"bob train: {exc}", file=sys.stderr)
+        return 2
+    if args.max_samples is not None:
+        cfg.run.max_samples = args.max_samples
+    if args.max_wall_s is not None:
+        cfg.run.max_wall_s = args.max_wall_s
+    if args.num_envs is not None:
+        cfg.env.num_envs = args.num_envs
+    out = args.out or Path("runs") / "train" / cfg.name
+    if (out / "latest").exists() and not args.resume:
+        print(f"bob train: {out} already has a checkpoint; pass --resume or choose --out", file=sys.stderr)
+        return 2
+    command = "./bob train " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    try:
+        Trainer(cfg, out, resume=args.resume).train(command)
+    except CheckpointError as exc:
+        print(f"bob train: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""PPO training, checkpoints (no pickle) and deterministic evaluation, on tiny budgets."""
+import json
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from bob_policy.checkpoint import CheckpointError, check_compatible, load_into, read_meta
+from bob_policy.evaluation import evaluate
+from bob_policy.policy import LoadedPolicy
+from bob_policy.ppo.networks import ActorCritic, Normalizer
+from bob_policy.training import TrainConfig, Trainer
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("train")
+    config = root / "tiny.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "tiny", "env": {"clip": "walk", "num_envs": 8},
+        "ppo": {"steps_per_env": 16, "epochs": 2, "num_minibatches": 2, "actor_hidden": [32, 32],
+                "critic_hidden": [32, 32]},
+        "run": {"max_samples": 256, "seed": 5, "checkpoint_every": 1, "torch_threads": 1}}))
+    out = root / "run"
+    Trainer(TrainConfig.load(config), out).train("test")
+    return config, out
+
+
+def test_training_writes_a_checkpoint_with_its_metadata(tiny_run):
+    _, out = tiny_run
+    meta = read_meta(out / "latest")
+    assert meta["training"]["samples"] == 256 and meta["training"]["seed"] == 5
+    assert meta["action"]["joint_names"][0] == "chest_y" and len(meta["action"]["joint_names"]) == 28
+    assert meta["clip"]["name"] == "walk" and meta["observation"]["size"] > 100
+    assert (out / "latest" / "policy.safetensors").exists() and (out / "latest" / "optimizer.safetensors").exists()
+    assert not list(out.rglob("*.pt")) and not list(out.rglob("*.pkl"))
+
+
+def test_resume_continues_the_counters(tiny_run):
+    config, out = tiny_run
+    cfg = TrainConfig.load(config)
+    cfg.run.max_samples = 512
+    before = read_meta(out / "latest")["training"]
+    Trainer(cfg, out, resume=True).train("test resume")
+    after = read_meta(out / "latest")["training"]
+    assert after["samples"] == 512 and after["iterations"] == before["iterations"] * 2
+    assert after["wall_s"] >= before["wall_s"]
+
+
+def test_a_mismatched_policy_is_refused(tiny_run):
+    _, out = tiny_run
+    meta = read_meta(out / "latest")
+    with pytest.raises(CheckpointError, match="observations"):
+        check_compatible(meta, meta["observation"]["size"] + 1, meta["action"]["joint_names"], "x")
+    with pytest.raises(CheckpointError, match="joints"):
+        check_compatible(meta, meta["observation"]["size"], meta["action"]["joint_names"][:-2], "x")
+    with pytest.raises(CheckpointError, match="does not fit|weights"):
+        load_into(ActorCritic(meta["observation"]["size"], 28, (64, 64), (64, 64)), out / "latest")
+
+
+def test_corrupt_and_missing_checkpoints_are_clear_errors(tiny_run, tmp_path):
+    _, out = tiny_run
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        read_meta(tmp_path / "nothing")
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "policy.json").write_text((out / "latest" / "policy.json").read_text())
+    (bad / "policy.safetensors").write_bytes(b"\x00" * 64)
+    meta = read_meta(bad)
+    with pytest.raises(CheckpointError, match="corrupt weights"):
+        LoadedPolicy(bad, meta["observation"]["size"], meta["action"]["joint_names"])
+    (bad / "policy.json").write_text("{ not json")
+    with pytest.raises(CheckpointError, match="corrupt metadata"):
+        read_meta(bad)
+
+
+def test_a_loaded_policy_refuses_nan_observations(tiny_run):
+    _, out = tiny_run
+    meta = read_meta(out / "latest")
+    policy = LoadedPolicy(out / "latest", meta["observation"]["size"], meta["action"]["joint_names"])
+    with pytest.raises(ValueError, match="NaN"):
+        policy.act(np.full(meta["observation"]["size"], np.nan))
+
+
+def test_evaluation_is_deterministic_and_reports_the_measures(tiny_run):
+    _, out = tiny_run
+    a = evaluate(out / "latest", episodes=4, seconds=1.0)
+    b = evaluate(out / "latest", episodes=4, seconds=1.0)
+    assert a["tracking_error_cm"] == b["tracking_error_cm"] and a["survival"] == b["survival"]
+    assert 0 <= a["survival"]["rate"] <= 1 and a["tracking_error_cm"]["root_relative"] > 0
+
+
+def test_normalizer_matches_numpy_statistics():
+    rng = np.random.default_rng(0)
+    data = rng.normal(3.0, 2.0, size=(1000, 4)).astype(np.float32)
+    norm = Normalizer(4)
+    for chunk in np.split(data, 10):
+        norm.update(torch.from_numpy(chunk))
+    np.testing.assert_allclose(norm.mean.numpy(), data.mean(0), rtol=1e-4)
+    np.testing.assert_allclose(norm.var.numpy(), data.var(0), rtol=1e-3)

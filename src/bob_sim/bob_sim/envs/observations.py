@@ -1,0 +1,47 @@
+"""Bob's observation vector, shared by training and the policy node.
+
+Heading-invariant (everything in the pelvis heading frame), so a policy works
+wherever and whichever way Bob faces:
+  root height (1), root orientation as two axes (6), root linear and angular
+  velocity (6), joint positions (J) and velocities x 0.1 (J), body positions
+  relative to the root (3 x (B-1)), phase as cos/sin (2), and the reference's next
+  frame: joint positions (J), root position relative to the root (3) and its
+  orientation axes (6).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from bob_description.model import BobLayout
+
+from .batch import SensorLayout
+from .reference import ReferenceTrack
+from .rotations import heading, quat_mul, quat_rotate, tangent_normal, yaw_quat
+
+
+class ObservationBuilder:
+    def __init__(self, layout: BobLayout, sensors: SensorLayout, ref: ReferenceTrack):
+        self.layout, self.s, self.ref = layout, sensors, ref
+        j, b = layout.num_joints, len(layout.body_ids)
+        self.size = 1 + 6 + 6 + 2 * j + 3 * (b - 1) + 2 + j + 3 + 6
+
+    def build(self, qpos: np.ndarray, qvel: np.ndarray, sensors: np.ndarray, frame: np.ndarray) -> np.ndarray:
+        lay, s, ref = self.layout, self.s, self.ref
+        n = qpos.shape[0]
+        a, v = lay.root_qpos, lay.root_qvel
+        root_pos, root_quat = qpos[:, a:a + 3], qpos[:, a + 3:a + 7]
+        inv = yaw_quat(-heading(root_quat))
+        local_quat = quat_mul(inv, root_quat)
+        lin = quat_rotate(inv, qvel[:, v:v + 3])
+        ang = quat_rotate(local_quat, qvel[:, v + 3:v + 6])        # body-frame angular velocity -> heading frame
+        body = sensors[:, s.body_pos][:, 1:] - root_pos[:, None, :]
+        body = quat_rotate(np.broadcast_to(inv[:, None, :], body.shape[:-1] + (4,)), body)
+        i_next, _ = ref.index(frame + 1)
+        phase = 2 * np.pi * ref.phase(frame)
+        ref_root = ref.root_pos[i_next] + ref.offset(frame + 1) - root_pos
+        ref_quat = quat_mul(inv, ref.root_quat[i_next])
+        return np.concatenate([
+            root_pos[:, 2:3], tangent_normal(local_quat), lin, ang,
+            qpos[:, lay.qpos_idx], 0.1 * qvel[:, lay.qvel_idx], body.reshape(n, -1),
+            np.cos(phase)[:, None], np.sin(phase)[:, None],
+            ref.joint_pos[i_next], quat_rotate(inv, ref_root), tangent_normal(ref_quat)], axis=1)

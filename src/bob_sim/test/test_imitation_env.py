@@ -1,0 +1,65 @@
+"""The vectorized imitation environment."""
+import numpy as np
+import pytest
+
+from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = ImitationEnv(ImitationConfig(clip="walk", num_envs=8, seed=3, episode_start_s=20, episode_end_s=20))
+    yield e
+    e.close()
+
+
+def test_observations_are_finite_and_sized(env):
+    obs = env.reset()
+    assert obs.shape == (8, env.num_obs) and np.all(np.isfinite(obs))
+
+
+def test_zero_residual_tracks_the_reference_for_a_moment(env):
+    env.reset_at(np.zeros(8, dtype=int))
+    for _ in range(5):
+        _, reward, done, info = env.step(np.zeros((8, 28)))
+    # PD on the reference alone stays close at first: high pose reward, error of a few cm.
+    assert not done.any()
+    assert info["terms"]["pose"].mean() > 0.7
+    assert info["tracking_error"]["root_relative"].mean() < 0.06
+    assert np.all((0 < reward) & (reward <= 1))
+
+
+def test_worlds_are_independent_and_reset_where_asked(env):
+    obs = env.reset_at(np.array([0, 10, 20, 30, 0, 10, 20, 30]))
+    np.testing.assert_allclose(obs[0], obs[4])
+    assert not np.allclose(obs[0], obs[1])
+
+
+def test_without_control_bob_falls_and_the_world_restarts(env):
+    env.reset_at(np.zeros(8, dtype=int))
+    fell = np.zeros(8, dtype=bool)
+    for _ in range(120):
+        # Push every joint to one end of its range: Bob crumples.
+        _, _, done, info = env.step(np.full((8, 28), -3.0))
+        fell |= info["fell"]
+    assert fell.all()
+    assert np.all(env.steps < 120)          # the fallen worlds were restarted
+
+
+def test_nan_actions_are_counted_and_reset_not_propagated(env):
+    env.reset()
+    before = env.nan_resets
+    actions = np.zeros((8, 28))
+    actions[2, 5] = np.nan
+    obs, reward, done, info = env.step(actions)
+    assert info["nan"][2] and done[2] and env.nan_resets == before + 1
+    assert np.all(np.isfinite(obs)) and np.all(np.isfinite(reward))
+
+
+def test_wrong_action_shape_is_an_error(env):
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros((8, 27)))
+
+
+def test_unknown_settings_are_refused():
+    with pytest.raises(ValueError, match="unknown settings"):
+        ImitationConfig.from_dict({"clip": "walk", "num_env": 8})
