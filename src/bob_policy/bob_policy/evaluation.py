@@ -37,6 +37,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     alive = np.ones(episodes, dtype=bool)
     fell_at = np.full(episodes, np.nan)
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
+    hit = np.zeros(episodes, dtype=bool)
     images = []
     renderer = _renderer(env) if video else None
     for t in range(steps):
@@ -45,6 +46,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         err_local += np.where(alive, e["root_relative"], 0.0)
         err_global += np.where(alive, e["global"], 0.0)
         count += alive
+        hit |= alive & info["hit"]
         newly = alive & (info["fell"] | info["nan"])
         fell_at[newly] = (t + 1) * env.world.control_dt
         alive &= ~newly
@@ -63,6 +65,11 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
                      "fall_times_s": [None if np.isnan(f) else round(float(f), 2) for f in fell_at]},
         "cycles_per_episode": round(float(n_cycles), 2),
     }
+    if env.strike is not None:
+        c = env.strike.cfg
+        result["strike"] = {"hit_rate": float(hit.mean()), "hits": int(hit.sum()), "targets": episodes,
+                            "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
+                            "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed}
     if video and images:
         import imageio.v2 as imageio
         video.parent.mkdir(parents=True, exist_ok=True)

@@ -63,3 +63,26 @@ def test_wrong_action_shape_is_an_error(env):
 def test_unknown_settings_are_refused():
     with pytest.raises(ValueError, match="unknown settings"):
         ImitationConfig.from_dict({"clip": "walk", "num_env": 8})
+
+
+def test_strike_targets_sit_where_the_reference_kicks_and_hits_are_rewarded():
+    cfg = ImitationConfig.from_dict({
+        "clip": "spinkick", "num_envs": 16, "seed": 1, "episode_start_s": 20, "episode_end_s": 20,
+        "strike": {"limb": "right_foot", "bodies": ["right_foot", "right_shin", "right_thigh"],
+                   "distance": [0.45, 0.75], "bearing": 2.64, "angle": 0.5, "height": [1.3, 1.4],
+                   "radius": 0.2, "min_speed": 1.5, "weight": 0.3}})
+    env = ImitationEnv(cfg)
+    try:
+        obs = env.reset_at(np.zeros(16, dtype=int))
+        assert obs.shape[1] == env.num_obs == env.obs_builder.size + 4
+        assert np.all((env.strike.target[:, 2] >= 1.3) & (env.strike.target[:, 2] <= 1.4))
+        hits = np.zeros(16, dtype=bool)
+        for _ in range(env.ref.num_frames):
+            _, reward, _, info = env.step(np.zeros((16, 28)))
+            hits |= info["hit"]
+            # After a hit the task term is maxed out.
+            assert np.all(info["terms"]["strike"][env.strike.hit] == 1.0)
+        # Open-loop PD on the reference already reaches some targets it was aimed at.
+        assert 0 < hits.sum() < 16
+    finally:
+        env.close()

@@ -28,6 +28,7 @@ from .batch import BatchWorld
 from .observations import ObservationBuilder
 from .reference import ReferenceTrack
 from .rotations import heading, quat_angle, quat_conj, quat_mul, quat_rotate, yaw_quat
+from .strike import StrikeConfig, StrikeTask
 
 # DeepMimic's per-joint weights of the pose and velocity terms (humanoid3d/bob.txt "DiffWeight").
 JOINT_WEIGHTS = {"chest": 0.5, "neck": 0.3, "hip": 0.5, "knee": 0.3, "ankle": 0.2, "shoulder": 0.3, "elbow": 0.2}
@@ -61,13 +62,16 @@ class ImitationConfig:
     episode_anneal_samples: float = 5e6
     fall_height: float = 0.01              # m: a fall body this close to the floor has touched it
     reward: RewardConfig = field(default_factory=RewardConfig)
+    strike: Optional[StrikeConfig] = None  # a strike task layered on the imitation
     seed: int = 0
 
     @classmethod
     def from_dict(cls, d: dict) -> "ImitationConfig":
         d = dict(d)
         reward = from_mapping(RewardConfig, d.pop("reward", {}), "env.reward")
-        return from_mapping(cls, d, "env", reward=reward)
+        strike = d.pop("strike", None)
+        strike = from_mapping(StrikeConfig, strike, "env.strike") if strike else None
+        return from_mapping(cls, d, "env", reward=reward, strike=strike)
 
 
 class ImitationEnv:
@@ -82,7 +86,9 @@ class ImitationEnv:
         self.ref = ReferenceTrack.build(self.clip, w.model, self.layout, w.control_dt)
         self.rng = np.random.default_rng(config.seed)
         self.obs_builder = ObservationBuilder(self.layout, w.sensor_layout, self.ref)
-        self.num_obs = self.obs_builder.size
+        self.strike = (StrikeTask(config.strike, w.model, self.layout, config.num_envs, self.rng, self.ref)
+                       if config.strike else None)
+        self.num_obs = self.obs_builder.size + (self.strike.obs_size if self.strike else 0)
         names = self.layout.joint_names
         self.joint_w = np.array([next(v for k, v in JOINT_WEIGHTS.items() if k in n) for n in names])
         self.ee_idx = np.array([self.layout.body_names.index(n) for n in END_EFFECTORS])
@@ -120,6 +126,13 @@ class ImitationEnv:
 
         terms = self.reward_terms()
         reward = sum(self.cfg.reward.weights[k] * v for k, v in terms.items())
+        hit = np.zeros(self.num_envs, dtype=bool)
+        if self.strike is not None:
+            s = self.world.sensor_layout
+            sens = self.world.sensors
+            task, hit = self.strike.update(sens[:, s.body_pos], sens[:, s.body_quat], sens[:, s.body_linvel])
+            terms["strike"] = task
+            reward = (1 - self.cfg.strike.weight) * reward + self.cfg.strike.weight * task
         nan = ~np.all(np.isfinite(self.world.state), axis=1) | bad_action
         fell = self.fallen() & ~nan
         time_up = self.steps >= self.max_episode_steps()
@@ -128,7 +141,7 @@ class ImitationEnv:
         done = fell | nan | time_up
         reward = np.where(nan, 0.0, reward)
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan, "nan": nan,
-                "tracking_error": self.tracking_error()}
+                "tracking_error": self.tracking_error(), "hit": hit}
         if nan.any():
             self.nan_resets += int(nan.sum())
         ended = np.flatnonzero(done)
@@ -163,9 +176,16 @@ class ImitationEnv:
             self.world.set_pose(int(i), qpos, qvel, self._ctrl[i])
         self.frame[idx] = frames
         self.steps[idx] = 0
+        if self.strike is not None:
+            self.strike.reset(idx, frames)
 
     def observe(self) -> np.ndarray:
-        return self.obs_builder.build(self.world.qpos, self.world.qvel, self.world.sensors, self.frame)
+        obs = self.obs_builder.build(self.world.qpos, self.world.qvel, self.world.sensors, self.frame)
+        if self.strike is None:
+            return obs
+        a = self.layout.root_qpos
+        q = self.world.qpos
+        return np.concatenate([obs, self.strike.observe(q[:, a:a + 3], q[:, a + 3:a + 7])], axis=1)
 
     def _current(self):
         w, lay, s = self.world, self.layout, self.world.sensor_layout

@@ -1,0 +1,25 @@
+# Imitate DeepMimic's backflip (clip deepmimic/backflip). ./bob train src/bob_policy/config/train/backflip.yaml
+name: backflip
+env:
+  clip: deepmimic/backflip
+  num_envs: 128
+  action_scale: 0.2         # rad per unit action: with init_std 1 the exploration noise is 0.2 rad
+  episode_start_s: 0.5
+  episode_end_s: 20.0
+  episode_anneal_samples: 5.0e6
+ppo:
+  steps_per_env: 32         # 4096 samples per iteration
+  epochs: 5
+  num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
+  gamma: 0.95
+  lam: 0.95
+  learning_rate: 3.0e-4
+  desired_kl: 0.01
+  actor_hidden: [512, 256]
+  critic_hidden: [512, 256]
+  init_std: 1.0             # in action units; a small std makes PPO's KL schedule shrink the step to nothing
+run:
+  max_samples: 60.0e6
+  max_wall_s: 14400
+  seed: 1
+  checkpoint_every: 10

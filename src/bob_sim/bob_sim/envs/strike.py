@@ -1,0 +1,117 @@
+"""Strike a target while imitating (the original work's strike task), in bulk.
+
+Each episode draws a target where the reference motion strikes: around the
+reference pelvis at the clip's strike frame (by default the frame where the limb
+moves fastest), at a distance, a bearing (relative to the reference heading at
+the cycle's start, plus `bearing`, within +-`angle`) and a height drawn from the
+config. The policy sees the target in its heading frame and whether it has been
+hit, so it learns to bend the motion to where the target is. A hit: a point of the named limb inside the
+target sphere while that limb body moves toward the centre at `min_speed` or
+more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). Task
+reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
+the hit, 1 after it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from .rotations import heading, quat_rotate, yaw_quat
+
+
+@dataclass
+class StrikeConfig:
+    limb: str = "right_foot"
+    bodies: tuple = ("right_foot", "right_shin", "right_thigh")   # bodies that count for a hit
+    distance: tuple = (0.4, 0.6)          # m from the reference pelvis at the strike frame, horizontal
+    bearing: float = 0.0                  # rad, centre of the bearings, from the cycle-start heading
+    angle: float = 0.5                    # rad either side of the bearing
+    strike_frame: int = -1                # reference frame of the strike; -1: where the limb is fastest
+    height: tuple = (1.3, 1.4)            # m above the floor
+    radius: float = 0.2
+    min_speed: float = 1.5                # m/s toward the centre
+    reward_scale: float = 4.0
+    weight: float = 0.3                   # task share of the reward; imitation gets 1 - weight
+
+
+def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray]:
+    """Sample points (body index, local position) along each limb geom: capsule ends and
+    middle, box corners' centre line; enough to find a contact within a few cm."""
+    body_idx, local = [], []
+    for name in bodies:
+        bid = model.body(name).id
+        b = layout.body_names.index(name)
+        for g in range(model.ngeom):
+            if model.geom_bodyid[g] != bid:
+                continue
+            rot = np.empty(9)
+            mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+            rot = rot.reshape(3, 3)
+            if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                half = model.geom_size[g, 1]
+                pts = [model.geom_pos[g] + rot[:, 2] * s * half for s in (-1.0, -0.5, 0.0, 0.5, 1.0)]
+            elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+                hx = model.geom_size[g, 0]
+                pts = [model.geom_pos[g] + rot[:, 0] * s * hx for s in (-1.0, 0.0, 1.0)]
+            else:
+                pts = [model.geom_pos[g].copy()]
+            for p in pts:
+                body_idx.append(b)
+                local.append(p)
+    return np.array(body_idx), np.array(local)
+
+
+class StrikeTask:
+    def __init__(self, cfg: StrikeConfig, model: mujoco.MjModel, layout, num_envs: int, rng: np.random.Generator,
+                 ref):
+        self.cfg, self.rng, self.n, self.ref = cfg, rng, num_envs, ref
+        self.point_body, self.point_local = _limb_points(model, layout, cfg.bodies)
+        limb = layout.body_names.index(cfg.limb)
+        speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
+        self.strike_frame = int(np.argmax(speed[:ref.num_frames])) if cfg.strike_frame < 0 else cfg.strike_frame
+        self.target = np.zeros((num_envs, 3))
+        self.hit = np.zeros(num_envs, dtype=bool)
+        self.obs_size = 4
+
+    def reset(self, idx: np.ndarray, frames: np.ndarray) -> None:
+        """New targets for worlds `idx` that (re)start on reference `frames`: at the
+        next strike of the reference from there."""
+        c, ref = self.cfg, self.ref
+        i, _ = ref.index(frames)
+        strike = frames - i + self.strike_frame + np.where(i > self.strike_frame, ref.num_frames, 0)
+        if not ref.loop:
+            strike = np.full_like(frames, self.strike_frame)
+        k, _ = ref.index(strike)
+        anchor = ref.root_pos[k] + ref.offset(strike)
+        cycle_start = ref.root_quat[np.zeros_like(k)]
+        yaw = heading(cycle_start) + c.bearing + self.rng.uniform(-c.angle, c.angle, size=idx.size)
+        dist = self.rng.uniform(*c.distance, size=idx.size)
+        self.target[idx, 0] = anchor[:, 0] + dist * np.cos(yaw)
+        self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
+        self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
+        self.hit[idx] = False
+
+    def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray):
+        """(task reward, newly hit) for every world after a control step."""
+        c = self.cfg
+        n = body_pos.shape[0]
+        q = body_quat[:, self.point_body]
+        pts = body_pos[:, self.point_body] + quat_rotate(q, np.broadcast_to(self.point_local, q.shape[:-1] + (3,)))
+        to_target = self.target[:, None, :] - pts
+        dist = np.linalg.norm(to_target, axis=2)
+        closest = dist.argmin(1)
+        d = dist[np.arange(n), closest]
+        direction = to_target[np.arange(n), closest] / np.maximum(d, 1e-6)[:, None]
+        vel = body_linvel[:, self.point_body][np.arange(n), closest]
+        speed = (vel * direction).sum(1)
+        new_hit = ~self.hit & (d <= c.radius) & (speed >= c.min_speed)
+        self.hit |= new_hit
+        reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(d - c.radius, 0.0) ** 2))
+        return reward, new_hit
+
+    def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
+        inv = yaw_quat(-heading(root_quat))
+        rel = quat_rotate(inv, self.target - root_pos)
+        return np.concatenate([rel, self.hit[:, None].astype(float)], axis=1)
