@@ -1,5 +1,6 @@
 """Clean a capture before retargeting: the added T-pose frame, single-frame
-glitches, and (reported only) Euler flips.
+glitches, half-turn flips of a segment about its own axis, and (reported only)
+Euler flips.
 
 Everything works on rotations, not on Euler channels: a flip of the Euler
 angles near gimbal lock (say Z 170 -> -170 with X 90) is the same rotation, so
@@ -38,11 +39,13 @@ class CleaningReport:
     glitches: list[dict] = field(default_factory=list)    # {joint, row, frames, deg}
     euler_flips: int = 0                                   # channel jumps > 90 deg that were no rotation jump
     position_glitches: list[dict] = field(default_factory=list)
+    twist_flips: list[dict] = field(default_factory=list)  # {joint, rows, frames}
 
     def to_dict(self) -> dict:
         return {"tpose_dropped": self.tpose_dropped, "tpose_distance_deg": round(self.tpose_distance_deg, 1),
                 "glitches_repaired": len(self.glitches), "glitches": self.glitches[:50],
                 "position_glitches_repaired": len(self.position_glitches),
+                "twist_flips_repaired": sum(f["frames"] for f in self.twist_flips), "twist_flips": self.twist_flips,
                 "euler_flips_in_source": self.euler_flips}
 
 
@@ -112,8 +115,47 @@ def find_glitches(q: np.ndarray, fps: float, min_deg: float = 10.0, ratio: float
     return found
 
 
-def clean(motion: BvhMotion, tpose="auto", joints=None, min_deg: float = 10.0) -> tuple[BvhMotion, CleaningReport]:
-    """Drop an added T-pose frame and repair glitches; returns a new motion and what was done."""
+def repair_twist_flips(motion: BvhMotion, ch: np.ndarray, axes: dict[int, np.ndarray],
+                       report: CleaningReport, offset: int) -> None:
+    """Undo half-turn flips of a segment about its own long axis.
+
+    A solver can turn a foot 180 deg about its ankle->toe line (CMU 88_01's left
+    foot from row 77 on: sole up, toes still where they were); the joint positions
+    hardly change, but the rotation says a flipped foot, which no ankle can make.
+    Where turning the segment back by a half turn about that axis makes its local
+    rotation at least 60 deg smaller (and under 90), the turn is applied, and its
+    children are given the inverse turn so that they keep their world rotations.
+    """
+    if not axes:
+        return
+    L = motion.with_channels(ch).local_rotations()
+    for j, axis in axes.items():
+        T = Rotation.from_rotvec(np.pi * axis / np.linalg.norm(axis)).as_matrix()
+        ang = Rotation.from_matrix(L[:, j]).magnitude()
+        flipped = Rotation.from_matrix(L[:, j] @ T).magnitude()
+        bad = (flipped < ang - np.radians(60)) & (flipped < np.radians(90))
+        if not bad.any():
+            continue
+        rows = np.nonzero(bad)[0]
+        joint = motion.joints[j]
+        cols = [joint.channel_start + k for k, c in enumerate(joint.channels) if c.endswith("rotation")]
+        if len(cols) != 3:
+            continue
+        ch[rows[:, None], cols] = Rotation.from_matrix(L[rows, j] @ T).as_euler(joint.rotation_order.upper(), degrees=True)
+        for c in motion.children(j):
+            child = motion.joints[c]
+            ccols = [child.channel_start + k for k, n in enumerate(child.channels) if n.endswith("rotation")]
+            if len(ccols) == 3:
+                ch[rows[:, None], ccols] = Rotation.from_matrix(T.T @ L[rows, c]).as_euler(
+                    child.rotation_order.upper(), degrees=True)
+        report.twist_flips.append({"joint": joint.name, "first_row": int(rows[0] + offset),
+                                   "last_row": int(rows[-1] + offset), "frames": int(len(rows))})
+
+
+def clean(motion: BvhMotion, tpose="auto", joints=None, min_deg: float = 10.0,
+          twist_axes: dict[int, np.ndarray] | None = None) -> tuple[BvhMotion, CleaningReport]:
+    """Drop an added T-pose frame, undo twist flips (`twist_axes`: joint -> long
+    axis in its own frame) and repair glitches; returns a new motion and what was done."""
     report = CleaningReport()
     rot_joints = _rotating_joints(motion)
     is_tpose, report.tpose_distance_deg = detect_tpose(motion, joints)
@@ -124,6 +166,9 @@ def clean(motion: BvhMotion, tpose="auto", joints=None, min_deg: float = 10.0) -
         report.tpose_dropped = True
     offset = 1 if report.tpose_dropped else 0          # rows are reported as in the file
     ch = motion.channels.copy()
+    repair_twist_flips(motion, ch, twist_axes or {}, report, offset)
+    if report.twist_flips:
+        motion = motion.with_channels(ch)
     q = _local_quats(motion, rot_joints)
     for start, run, col, deg in find_glitches(q, motion.fps, min_deg=min_deg):
         j = int(rot_joints[col])

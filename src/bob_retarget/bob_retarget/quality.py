@@ -84,7 +84,8 @@ def quality_report(clip, ik: BobIK, problem: Problem, targets: dict, corner_cont
         "ee_error_mean_cm": round(float(np.mean(ee_all)), 2) if ee_all else 0.0,
         "ee_error_max_cm": max((v["max_cm"] for v in ee.values()), default=0.0),
         "root_error_mean_cm": round(100 * float(root_err.mean()), 2),
-        "orientation_error_mean_deg": round(float(np.mean(list(orient.values()))), 2),
+        # Hands are left out: Bob's wrists are fixed, so a hand can only follow its forearm.
+        "orientation_error_mean_deg": round(float(np.mean([v for k, v in orient.items() if not k.endswith("_hand")])), 2),
         "twist_error_mean_deg": round(float(np.mean(list(twist.values()))), 2) if twist else 0.0,
         "joint_speed_max_rad_s": round(float(np.abs(vel).max()), 2),
         "joint_acc_rms_rad_s2": round(float(np.sqrt(np.mean(acc ** 2))), 2),

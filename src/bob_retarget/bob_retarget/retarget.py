@@ -97,6 +97,8 @@ def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray)
     ends: a named end, the next mapped joint down, or the first descendant / End
     Site away from the joint. None when the bone has no length (MASS's hands)."""
     j = motion.joint_index(mapping.links[link])
+    # Shorter than 1% of the skeleton is no bone (MASS's hand End Sites are 0.0004 cm).
+    tiny = 0.01 * float(np.ptp(rest, axis=0).max())
     spec_end = mapping.ends.get(link)
     if spec_end:
         if spec_end.endswith("/end"):
@@ -105,17 +107,17 @@ def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray)
             if es is None:
                 raise MappingError(f"mapping {mapping.name!r}: ends.{link} is {spec_end!r} but joint "
                                    f"{spec_end[:-4]!r} has no End Site")
-            return (k, np.asarray(es)) if np.linalg.norm(rest[k] + es - rest[j]) > 1e-6 else None
+            return (k, np.asarray(es)) if np.linalg.norm(rest[k] + es - rest[j]) > tiny else None
         k = motion.joint_index(spec_end)
-        return (k, np.zeros(3)) if np.linalg.norm(rest[k] - rest[j]) > 1e-6 else None
+        return (k, np.zeros(3)) if np.linalg.norm(rest[k] - rest[j]) > tiny else None
     child = {"thigh": "shin", "shin": "foot", "upper_arm": "forearm", "forearm": "hand"}
     side, _, part = link.partition("_")
     if part in child and f"{side}_{child[part]}" in mapping.links:
         k = motion.joint_index(mapping.links[f"{side}_{child[part]}"])
         return k, np.zeros(3)
     # Otherwise the farthest point of the joint's subtree (3 levels): a finger tip
-    # rather than the thumb, the head's End Site rather than an eye helper.
-    best, best_d = None, 1e-6
+    # rather than the thumb. Helper joints (MASS's *_RIGMESH) are no bones.
+    best, best_d = None, tiny
     frontier = [(j, 0)]
     while frontier:
         k, depth = frontier.pop()
@@ -125,7 +127,8 @@ def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray)
             if d > best_d:
                 best, best_d = (cand, off), d
         if depth < 3:
-            frontier.extend((c, depth + 1) for c in motion.children(k))
+            frontier.extend((c, depth + 1) for c in motion.children(k)
+                            if "rigmesh" not in motion.joint_names[c].lower())
     return best
 
 
@@ -217,6 +220,8 @@ def rest_alignment(src: SourceSamples, spec) -> dict[str, np.ndarray]:
         elif part == "foot" and d_src is not None and np.linalg.norm(d_src[:2]) > 1e-6:
             yaw = np.arctan2(d_src[1], d_src[0])
             out[link] = Rotation.from_rotvec([0, 0, yaw]).as_matrix()
+        elif part == "hand" and link.replace("hand", "forearm") in out:
+            out[link] = out[link.replace("hand", "forearm")]    # no hand bone (MASS): continue the forearm
         else:
             out[link] = np.eye(3)
     return out
@@ -287,7 +292,15 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
     mapping = resolve_mapping(motion, mapping)
     frame = detect_frame(motion, mapping)
     mapped_joints = [motion.joint_index(j) for j in mapping.links.values()]
-    motion, cleaning = clean(motion, tpose=mapping.tpose_frame, joints=mapped_joints)
+    rest = motion.rest_pose_positions()
+    twist_axes = {}
+    for link in mapping.links:
+        if link.endswith(("_foot", "_hand")):
+            end = _end_point(motion, mapping, link, rest)
+            if end is not None:
+                j = motion.joint_index(mapping.links[link])
+                twist_axes[j] = rest[end[0]] + end[1] - rest[j]
+    motion, cleaning = clean(motion, tpose=mapping.tpose_frame, joints=mapped_joints, twist_axes=twist_axes)
     if motion.num_frames < 2:
         raise RetargetError(f"{motion.source}: needs at least 2 motion frames, has {motion.num_frames}")
     say(f"mapping {mapping.name}, up {frame.up}, forward {frame.forward}, units {frame.units}; "
@@ -331,8 +344,7 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
     init = Pose(root_pos=root.copy(), root_quat=matrix_to_quat(Rp), joint_pos=np.clip(q_transfer, *layout.joint_range.T))
     ik = BobIK(model, layout, spec)
     kin = ik.kinematics(init)
-    lowest = kin.low[..., 2].min(axis=1)
-    floor = float(np.percentile(lowest, float(opts["floor"]["percentile"])))
+    floor = estimate_floor(ik, kin, float(opts["floor"]["percentile"]))
     for k in targets:
         targets[k] = targets[k] - np.array([0.0, 0.0, floor])
     init.root_pos[:, 2] -= floor
@@ -375,24 +387,26 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
         pose, flips = init, 0
     lap("ik")
 
-    # Whatever still penetrates lifts the root (smoothly: a lift of d at a frame
-    # spreads over +-3 frames so velocities stay sane).
-    kin = ik.kinematics(pose)
-    pen = np.clip(-kin.low[..., 2].min(axis=1), 0.0, None)
-    if pen.max() > 0:
-        lift = np.array([pen[max(0, t - 3):t + 4].max() for t in range(n)])
-        pose.root_pos[:, 2] += lift
-    lap("floor")
-
     loop = opts["loop"]
     if loop == "auto":
-        loop = bool(np.abs(pose.joint_pos[-1] - pose.joint_pos[0]).mean() < 0.12 and n > 10
-                    and abs(pose.root_pos[-1, 2] - pose.root_pos[0, 2]) < 0.03)
+        # A captured cycle whose seam is already nearly closed: closing a larger
+        # residual (MASS's walk: 0.35 rad at a hip) would drag the pinned feet,
+        # so such takes stay one-shot unless loop: true is asked for.
+        seam = np.abs(pose.joint_pos[-1] - pose.joint_pos[0])
+        loop = bool(n > 10 and src.times[-1] <= 4.0 and seam.mean() < 0.05 and seam.max() < 0.2
+                    and abs(pose.root_pos[-1, 2] - pose.root_pos[0, 2]) < 0.02)
     clip_name = name or (Path(source_path).name.rsplit(".", 1)[0] if source_path else Path(motion.source).stem)
     clip = Clip(name=clip_name, fps=fps, loop=bool(loop), joint_names=list(layout.joint_names),
                 root_pos=pose.root_pos, root_quat=pose.root_quat, joint_pos=pose.joint_pos)
     loop_residual = clip.close_loop() if clip.loop else {}
     clip.joint_pos, _ = clamp_to_limits(spec, clip.joint_pos)
+    # Whatever still penetrates lifts the root (smoothly: a lift of d at a frame
+    # spreads over +-3 frames so velocities stay sane).
+    kin = ik.kinematics(Pose(clip.root_pos, clip.root_quat, clip.joint_pos))
+    pen = np.clip(-kin.low[..., 2].min(axis=1), 0.0, None)
+    if pen.max() > 0:
+        clip.root_pos[:, 2] += np.array([pen[max(0, t - 3):t + 4].max() for t in range(n)])
+    lap("floor")
     clip.finalize(model, layout)
     src_file = Path(source_path) if source_path else Path(motion.source)
     clip.provenance = {
@@ -410,6 +424,28 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
     clip.quality = report
     lap("quality")
     return RetargetResult(clip=clip, report=report, source=src, targets=targets, timings=timings)
+
+
+def estimate_floor(ik: BobIK, kin, percentile: float) -> float:
+    """Height of the floor under the rotation transfer: where flat feet stand.
+
+    The lowest point over the clip would be wrong: Bob's rigid foot, pitched like
+    the source's bending one at toe-off, digs its toe far below where the foot
+    stands, and the stance foot would float. So: the given percentile of the
+    lowest sole corner over the frames where a foot is within 10 deg of flat; if
+    no foot is ever flat, the same percentile of Bob's lowest point.
+    """
+    lows = []
+    for side in SIDES:
+        b = ik.body_index[f"{side}_foot"]
+        corners = contacts_mod.sole_corners(ik.spec, side)
+        z = np.stack([ik.points(kin, f"{side}_foot", c)[:, 2] for c in corners], axis=1).min(axis=1)
+        flat = kin.xmat[:, b, 2, 2] > np.cos(np.radians(10.0))
+        lows.append(z[flat])
+    lows = np.concatenate(lows)
+    if lows.size >= 3:
+        return float(np.percentile(lows, percentile))
+    return float(np.percentile(kin.low[..., 2].min(axis=1), percentile))
 
 
 def repair_flips(ik: BobIK, problem: Problem, pose: Pose, spec, max_step: float) -> int:
