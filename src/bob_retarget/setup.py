@@ -23,7 +23,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        *share("config", "clips"),
+        *share("config", "clips", "data"),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -31,5 +31,5 @@ setup(
     maintainer_email="bob-maintainers@example.com",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["retarget_node = bob_retarget.retarget_node:main"]},
 )

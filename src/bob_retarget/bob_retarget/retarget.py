@@ -289,6 +289,7 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
         t0 = now
 
     model, layout, spec = load_bob()
+    file_frames = motion.num_frames
     mapping = resolve_mapping(motion, mapping)
     frame = detect_frame(motion, mapping)
     mapped_joints = [motion.joint_index(j) for j in mapping.links.values()]
@@ -415,7 +416,7 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
         "mapping_links": mapping.links, "estimated_links": mapping.estimated(),
         "options": opts, "source_frame": frame.to_dict(),
         "scale": {"leg": round(s_leg, 6), "arm": round(s_arm, 6), "floor_shift_m": round(floor, 4)},
-        "source_fps": round(motion.fps, 4), "source_frames": motion.num_frames}
+        "source_fps": round(motion.fps, 4), "source_frames": file_frames}
     lap("clip")
     from .quality import quality_report
     report = quality_report(clip, ik=ik, problem=problem, targets=targets, corner_contact=corner_contact,

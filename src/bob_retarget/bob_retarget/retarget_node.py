@@ -1,0 +1,176 @@
+"""The retarget node: BVH (or DeepMimic) to Bob clips on request, and a player
+that shows a clip beside the simulated Bob.
+
+Service `/bob_retarget/retarget` (bob_interfaces/srv/Retarget): retargets
+`source_path` (a BVH file, or a DeepMimic `*.txt` motion) with `mapping` ("" to
+detect) at `fps`, writes the clip to `output_path` (or `output_dir`/NAME.clip.npz),
+answers with the clip path and its quality report as JSON; bad input gives
+success=false and the reason (the line or joint), and writes nothing. With
+`publish` the clip is then played.
+
+Playback: `sensor_msgs/JointState` on `joint_state_topic` (default
+/reference/joint_states) at the clip's rate, and `/tf` for every URDF link
+under the frame prefix `reference/` (world -> reference/pelvis and on, as the
+simulation node publishes its reference ghost), so RViz shows the clip beside
+the simulated Bob. Parameters: `output_dir`, `joint_state_topic`, `publish_tf`,
+`frame_prefix`, `loop_playback`, `play_clip` (a clip to play from the start:
+name or path).
+"""
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+import threading
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from tf2_msgs.msg import TFMessage
+
+from bob_description.kinematics import UrdfKinematics
+from bob_description.model import default_urdf_path
+from bob_interfaces.srv import Retarget
+
+from .clip import CLIP_SUFFIX, Clip, ClipError, load_clip
+from .ik import quat_to_matrix
+from .library import resolve_clip
+from .retarget import RetargetError, load_options, retarget_bvh
+from .skeletons import MappingError
+
+SERVICE = "/bob_retarget/retarget"
+
+
+def retarget_request(source_path: str, output_path: str, mapping: str, fps: float,
+                     output_dir: Path) -> tuple[Clip, Path, dict]:
+    """What the service does, without ROS: returns (clip, path written, report)."""
+    src = Path(source_path)
+    if not source_path:
+        raise RetargetError("source_path is empty")
+    if not src.exists():
+        raise RetargetError(f"source file not found: {src}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise RetargetError(f"fps must be positive, got {fps}")
+    if src.suffix.lower() == ".txt":
+        from .deepmimic import import_deepmimic
+        clip = import_deepmimic(src, fps=fps)
+        report = clip.quality
+    else:
+        result = retarget_bvh(src, mapping=mapping or None, options=load_options(overrides={"fps": fps}))
+        clip, report = result.clip, result.report
+    out = Path(output_path) if output_path else output_dir / (clip.name + CLIP_SUFFIX)
+    return clip, clip.save(out), report
+
+
+class RetargetNode(Node):
+    def __init__(self):
+        super().__init__("bob_retarget")
+        self.declare_parameter("output_dir", str(Path(tempfile.gettempdir()) / "bob_retarget"))
+        self.declare_parameter("joint_state_topic", "/reference/joint_states")
+        self.declare_parameter("publish_tf", True)
+        self.declare_parameter("frame_prefix", "reference/")
+        self.declare_parameter("loop_playback", True)
+        self.declare_parameter("play_clip", "")
+        p = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.output_dir = Path(p("output_dir"))
+        self.prefix = str(p("frame_prefix"))
+        self.loop_playback = bool(p("loop_playback"))
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_joints = self.create_publisher(JointState, str(p("joint_state_topic")), qos)
+        self.pub_tf = self.create_publisher(TFMessage, "/tf", qos) if bool(p("publish_tf")) else None
+        self.kin = UrdfKinematics(default_urdf_path().read_text())
+        self.create_service(Retarget, SERVICE, self.on_retarget)
+        self._lock = threading.Lock()
+        self._clip: Optional[Clip] = None
+        self._frame = 0
+        self._timer = None
+        if p("play_clip"):
+            try:
+                self.play(load_clip(resolve_clip(str(p("play_clip")))))
+            except ClipError as exc:
+                self.get_logger().error(f"play_clip: {exc}")
+        self.get_logger().info(f"retarget service on {SERVICE}; clips to {self.output_dir}")
+
+    # -- service -------------------------------------------------------------------------
+    def on_retarget(self, request: Retarget.Request, response: Retarget.Response) -> Retarget.Response:
+        try:
+            clip, path, report = retarget_request(request.source_path, request.output_path, request.mapping,
+                                                  float(request.fps), self.output_dir)
+        except (RetargetError, MappingError, ClipError, OSError) as exc:
+            response.success = False
+            response.message = str(exc)
+            self.get_logger().warning(f"retarget refused: {exc}")
+            return response
+        response.success = True
+        response.clip_path = str(path)
+        response.report_json = json.dumps(report)
+        s = report.get("summary", {})
+        response.message = (f"{clip.name}: {clip.num_frames} frames at {clip.fps:g} fps"
+                            + (f"; penetration {s['penetration_cm']} cm, limit violations {s['limit_violations']}, "
+                               f"end-effector error {s['ee_error_mean_cm']} cm" if s else ""))
+        self.get_logger().info(f"retargeted {request.source_path} -> {path}")
+        if request.publish:
+            self.play(clip)
+        return response
+
+    # -- playback --------------------------------------------------------------------------
+    def play(self, clip: Clip) -> None:
+        with self._lock:
+            self._clip, self._frame = clip, 0
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / clip.fps, self._tick)
+
+    def _tick(self) -> None:
+        from bob_sim.ros_convert import transform
+        with self._lock:
+            clip = self._clip
+            if clip is None:
+                return
+            t = self._frame
+            if t >= clip.num_frames:
+                if not self.loop_playback:
+                    return
+                t = self._frame = 0
+            self._frame += 1
+        stamp = self.get_clock().now().to_msg()
+        js = JointState(name=list(clip.joint_names), position=clip.joint_pos[t].tolist(),
+                        velocity=clip.joint_vel[t].tolist())
+        js.header.stamp = stamp
+        self.pub_joints.publish(js)
+        if self.pub_tf is None:
+            return
+        root = np.eye(4)
+        root[:3, 3] = clip.root_pos[t]
+        root[:3, :3] = quat_to_matrix(clip.root_quat[t])
+        edges = [transform("world", self.kin.root, stamp, root, self.prefix)]
+        edges += [transform(a, b, stamp, m, self.prefix)
+                  for a, b, m in self.kin.joint_transforms(dict(zip(clip.joint_names, clip.joint_pos[t])))]
+        self.pub_tf.publish(TFMessage(transforms=edges))
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = RetargetNode()
+    except Exception as exc:  # a bad parameter: say so and exit non-zero
+        print(f"bob_retarget: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
