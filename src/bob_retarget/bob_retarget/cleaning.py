@@ -153,7 +153,7 @@ def repair_twist_flips(motion: BvhMotion, ch: np.ndarray, axes: dict[int, np.nda
 
 
 def clean(motion: BvhMotion, tpose="auto", joints=None, min_deg: float = 10.0,
-          twist_axes: dict[int, np.ndarray] | None = None) -> tuple[BvhMotion, CleaningReport]:
+          twist_axes: dict[int, np.ndarray] | None = None, glitches: bool = True) -> tuple[BvhMotion, CleaningReport]:
     """Drop an added T-pose frame, undo twist flips (`twist_axes`: joint -> long
     axis in its own frame) and repair glitches; returns a new motion and what was done."""
     report = CleaningReport()
@@ -169,16 +169,23 @@ def clean(motion: BvhMotion, tpose="auto", joints=None, min_deg: float = 10.0,
     repair_twist_flips(motion, ch, twist_axes or {}, report, offset)
     if report.twist_flips:
         motion = motion.with_channels(ch)
+    # A few passes: a run of alternating spikes (16_35 rows 84-87 in a finger)
+    # is repaired from neighbours that were glitches themselves on the first pass.
+    for _ in range(3 if glitches else 0):
+        q = _local_quats(motion.with_channels(ch), rot_joints)
+        found = find_glitches(q, motion.fps, min_deg=min_deg)
+        if not found:
+            break
+        for start, run, col, deg in found:
+            j = int(rot_joints[col])
+            joint = motion.joints[j]
+            times = [start - 1, start + run]
+            slerp = Slerp(times, Rotation.from_quat(q[times, col]))
+            fixed = slerp(np.arange(start, start + run)).as_quat()
+            cols = [joint.channel_start + k for k, c in enumerate(joint.channels) if c.endswith("rotation")]
+            ch[start:start + run, cols] = _euler_channels(motion, j, fixed)
+            report.glitches.append({"joint": joint.name, "row": start + offset, "frames": run, "deg": round(deg, 1)})
     q = _local_quats(motion, rot_joints)
-    for start, run, col, deg in find_glitches(q, motion.fps, min_deg=min_deg):
-        j = int(rot_joints[col])
-        joint = motion.joints[j]
-        times = [start - 1, start + run]
-        slerp = Slerp(times, Rotation.from_quat(q[times, col]))
-        fixed = slerp(np.arange(start, start + run)).as_quat()
-        cols = [joint.channel_start + k for k, c in enumerate(joint.channels) if c.endswith("rotation")]
-        ch[start:start + run, cols] = _euler_channels(motion, j, fixed)
-        report.glitches.append({"joint": joint.name, "row": start + offset, "frames": run, "deg": round(deg, 1)})
     # Root (and any) position channels: a jump away and back of > 5 cm-equivalent
     # would need more than fps-scaled acceleration; repaired the same way.
     for j, joint in enumerate(motion.joints):

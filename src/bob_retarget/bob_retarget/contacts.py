@@ -3,8 +3,7 @@
 Bob's foot is a rigid box; its sole has a heel edge and a toe edge, two corners
 each. Stance is found per edge, not per foot, because a step rolls: the heel
 lands alone, the foot lies flat, the toe pushes off alone. An edge is in contact
-while its centre is within `height` of the floor and moves slower than `speed`
-horizontally (both from the rotation transfer, before any fixing); runs shorter
+while its centre is within `height` of the floor and moves slower than `speed` (both from the rotation transfer, before any fixing); runs shorter
 than `min_frames` are dropped and gaps of one frame closed.
 
 A contact run is pinned: its corners get one horizontal position each (their
@@ -40,6 +39,8 @@ class ContactRules:
     speed: float = 0.5
     min_frames: int = 2
     ramp_frames: int = 2
+    still_height: float = 0.12
+    still_speed: float = 0.15
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -61,8 +62,12 @@ def clean_mask(mask: np.ndarray, min_frames: int) -> np.ndarray:
 
 def detect(edge_pos: np.ndarray, fps: float, rules: ContactRules) -> np.ndarray:
     """(T, E) contact of E sole edges from their centres (T, E, 3), floor at z = 0."""
-    vel = np.gradient(edge_pos[..., :2], 1.0 / fps, axis=0) if len(edge_pos) > 1 else np.zeros_like(edge_pos[..., :2])
-    raw = (edge_pos[..., 2] < rules.height) & (np.linalg.norm(vel, axis=-1) < rules.speed)
+    # Full 3-D speed: a foot leaving the floor fast (a backflip's take-off) is not
+    # in stance while it is still low.
+    vel = np.gradient(edge_pos, 1.0 / fps, axis=0) if len(edge_pos) > 1 else np.zeros_like(edge_pos)
+    speed = np.linalg.norm(vel, axis=-1)
+    raw = ((edge_pos[..., 2] < rules.height) & (speed < rules.speed)) | \
+          ((edge_pos[..., 2] < rules.still_height) & (speed < rules.still_speed))
     return np.stack([clean_mask(raw[:, e], rules.min_frames) for e in range(raw.shape[1])], axis=1)
 
 

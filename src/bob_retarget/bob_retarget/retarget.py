@@ -50,7 +50,7 @@ from .clip import Clip, ClipError, file_sha256
 from .ik import BobIK, OrientTask, PointTask, Pose, Problem, matrix_to_quat
 from .joints import actuated_links, clamp_to_limits, decompose
 from .skeletons import SIDES, Mapping, MappingError, resolve_mapping
-from .units import SourceFrame, detect_frame
+from .units import SourceFrame, detect_frame, leg_length
 
 RETARGETER_VERSION = "1"
 
@@ -97,8 +97,10 @@ def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray)
     ends: a named end, the next mapped joint down, or the first descendant / End
     Site away from the joint. None when the bone has no length (MASS's hands)."""
     j = motion.joint_index(mapping.links[link])
-    # Shorter than 1% of the skeleton is no bone (MASS's hand End Sites are 0.0004 cm).
+    # Shorter than 1% of the skeleton is no bone (MASS's left hand End Site is
+    # 0.0004 cm), longer than half a leg no hand, foot or head (its right one is 162 cm).
     tiny = 0.01 * float(np.ptp(rest, axis=0).max())
+    huge = 0.5 * leg_length(motion, mapping, rest)
     spec_end = mapping.ends.get(link)
     if spec_end:
         if spec_end.endswith("/end"):
@@ -107,9 +109,9 @@ def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray)
             if es is None:
                 raise MappingError(f"mapping {mapping.name!r}: ends.{link} is {spec_end!r} but joint "
                                    f"{spec_end[:-4]!r} has no End Site")
-            return (k, np.asarray(es)) if np.linalg.norm(rest[k] + es - rest[j]) > tiny else None
+            return (k, np.asarray(es)) if tiny < np.linalg.norm(rest[k] + es - rest[j]) < huge else None
         k = motion.joint_index(spec_end)
-        return (k, np.zeros(3)) if np.linalg.norm(rest[k] - rest[j]) > tiny else None
+        return (k, np.zeros(3)) if tiny < np.linalg.norm(rest[k] - rest[j]) < huge else None
     child = {"thigh": "shin", "shin": "foot", "upper_arm": "forearm", "forearm": "hand"}
     side, _, part = link.partition("_")
     if part in child and f"{side}_{child[part]}" in mapping.links:
@@ -124,7 +126,7 @@ def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray)
         es = motion.joints[k].end_site
         for cand, off in ([(k, np.zeros(3))] if k != j else []) + ([(k, np.asarray(es))] if es is not None else []):
             d = float(np.linalg.norm(rest[cand] + off - rest[j]))
-            if d > best_d:
+            if best_d < d < huge:
                 best, best_d = (cand, off), d
         if depth < 3:
             frontier.extend((c, depth + 1) for c in motion.children(k)
@@ -141,7 +143,8 @@ def sample_source(motion: BvhMotion, mapping: Mapping, frame: SourceFrame, fps: 
     C = frame.C
     n_src = motion.num_frames
     duration = (n_src - 1) / motion.fps
-    n_out = int(np.floor(duration * fps + 1e-6)) + 1
+    # + 1% of a frame: 'Frame Time: 0.0333333' is 30 fps, not one frame short.
+    n_out = int(np.floor(duration * fps + 0.01)) + 1
     times = np.arange(n_out) / fps
     x = np.minimum(times * motion.fps, n_src - 1)
     i0 = np.minimum(np.floor(x).astype(int), max(n_src - 2, 0))
@@ -301,7 +304,8 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
             if end is not None:
                 j = motion.joint_index(mapping.links[link])
                 twist_axes[j] = rest[end[0]] + end[1] - rest[j]
-    motion, cleaning = clean(motion, tpose=mapping.tpose_frame, joints=mapped_joints, twist_axes=twist_axes)
+    motion, cleaning = clean(motion, tpose=mapping.tpose_frame, joints=mapped_joints, twist_axes=twist_axes,
+                             glitches=bool(opts["clean"]["glitches"]), min_deg=float(opts["clean"]["glitch_min_deg"]))
     if motion.num_frames < 2:
         raise RetargetError(f"{motion.source}: needs at least 2 motion frames, has {motion.num_frames}")
     say(f"mapping {mapping.name}, up {frame.up}, forward {frame.forward}, units {frame.units}; "
@@ -384,6 +388,16 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
     if opts["ik"]["enabled"]:
         pose = ik.solve(problem, init, iterations=int(opts["ik"]["iterations"]))
         flips = repair_flips(ik, problem, pose, spec, float(opts["flip_step_rad"]))
+        # The floor is a one-sided penalty, so Gauss-Newton can stop part-way
+        # through it where a target pulls down hard (a landing); those frames are
+        # solved again with a floor ten times stiffer.
+        low = ik.kinematics(pose).low[..., 2].min(axis=1)
+        deep = [int(t) for t in np.nonzero(low < -0.005)[0]]
+        if deep:
+            sub = _slice_problem(problem, deep)
+            sub.floor_weight *= 10.0
+            fixed = ik.solve(sub, Pose(pose.root_pos[deep], pose.root_quat[deep], pose.joint_pos[deep]), iterations=20)
+            pose.root_pos[deep], pose.root_quat[deep], pose.joint_pos[deep] = fixed.root_pos, fixed.root_quat, fixed.joint_pos
     else:
         pose, flips = init, 0
     lap("ik")
@@ -401,12 +415,17 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
                 root_pos=pose.root_pos, root_quat=pose.root_quat, joint_pos=pose.joint_pos)
     loop_residual = clip.close_loop() if clip.loop else {}
     clip.joint_pos, _ = clamp_to_limits(spec, clip.joint_pos)
-    # Whatever still penetrates lifts the root (smoothly: a lift of d at a frame
-    # spreads over +-3 frames so velocities stay sane).
+    # Whatever still penetrates lifts the root, smoothly: a lift of d at frame t
+    # falls off as d (1 - |dt| / 4) around it, so velocities stay sane.
     kin = ik.kinematics(Pose(clip.root_pos, clip.root_quat, clip.joint_pos))
     pen = np.clip(-kin.low[..., 2].min(axis=1), 0.0, None)
     if pen.max() > 0:
-        clip.root_pos[:, 2] += np.array([pen[max(0, t - 3):t + 4].max() for t in range(n)])
+        fall = 1.0 - np.abs(np.arange(-3, 4)) / 4.0
+        lift = np.zeros(n)
+        for t in np.nonzero(pen > 0)[0]:
+            lo, hi = max(0, t - 3), min(n, t + 4)
+            lift[lo:hi] = np.maximum(lift[lo:hi], pen[t] * fall[lo - t + 3:hi - t + 3])
+        clip.root_pos[:, 2] += lift
     lap("floor")
     clip.finalize(model, layout)
     src_file = Path(source_path) if source_path else Path(motion.source)

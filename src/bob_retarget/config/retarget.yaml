@@ -2,6 +2,9 @@
 # overridden per call (`./bob retarget --set ik.iterations=12`, or the Python API).
 fps: 30.0                 # clip rate, Hz (Bob's control rate)
 loop: auto                # auto | true | false: auto closes clips whose ends meet
+clean:
+  glitches: true          # repair single-frame glitches (cleaning.py)
+  glitch_min_deg: 10.0
 ik:
   enabled: true
   iterations: 10          # Gauss-Newton steps over the whole clip
@@ -29,10 +32,12 @@ weights:
     wrist: 1.5
   contact: 30.0           # pinned sole corners in stance
 contacts:
-  height: 0.03            # m above the floor for a sole edge to count as down
-  speed: 0.5              # m/s horizontal, at most
+  height: 0.05            # m above the floor for a sole edge to count as down (as the clip file counts contact)
+  speed: 0.4              # m/s (3-D) at most
   min_frames: 2
   ramp_frames: 2
+  still_height: 0.12      # ... or this high while standing still:
+  still_speed: 0.15       # m/s
 floor:
   percentile: 10          # floor = this percentile of Bob's per-frame lowest point after the transfer
 # An Euler flip: a 3-hinge joint's angles move more than this in one frame while

@@ -5,8 +5,8 @@ name: cmu_mb
 description: CMU mocap, cgspeed MotionBuilder-friendly BVH (31 joints)
 signature: [Hips, LHipJoint, LeftUpLeg, LeftLeg, LeftFoot, LowerBack, Spine1, Neck1, LeftShoulder, LeftArm, LeftForeArm, LeftHand]
 units: cmu
-up: y
-forward: z
+up: auto             # detected from the rest pose (y here); stating it would refuse a file turned to Z up
+forward: auto
 tpose_frame: auto        # present in most cgspeed files; detected
 links:
   pelvis: Hips
