@@ -163,6 +163,7 @@ class Trainer:
                    "episode_len_s": round(float(np.mean(ended_len)) * env.world.control_dt, 3) if ended_len else None,
                    "falls": falls, "tracking_error_cm": round(float(np.mean(track)) * 100, 2),
                    "max_episode_s": round(env.max_episode_steps() * env.world.control_dt, 2),
+                   "nan_resets": env.nan_resets,
                    "collect_s": round(collect, 2), **{k: round(v, 4) for k, v in stats.items()}}
             self.history.append(row)
             for k, v in row.items():

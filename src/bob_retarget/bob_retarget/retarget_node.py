@@ -35,10 +35,10 @@ from tf2_msgs.msg import TFMessage
 
 from bob_description.kinematics import UrdfKinematics
 from bob_description.model import default_urdf_path
+from bob_description.ros_tf import tf_tree
 from bob_interfaces.srv import Retarget
 
 from .clip import CLIP_SUFFIX, Clip, ClipError, load_clip
-from .ik import quat_to_matrix
 from .library import resolve_clip
 from .retarget import RetargetError, load_options, retarget_bvh
 from .skeletons import MappingError
@@ -127,7 +127,6 @@ class RetargetNode(Node):
             self._timer = self.create_timer(1.0 / clip.fps, self._tick)
 
     def _tick(self) -> None:
-        from bob_sim.ros_convert import transform
         with self._lock:
             clip = self._clip
             if clip is None:
@@ -145,13 +144,8 @@ class RetargetNode(Node):
         self.pub_joints.publish(js)
         if self.pub_tf is None:
             return
-        root = np.eye(4)
-        root[:3, 3] = clip.root_pos[t]
-        root[:3, :3] = quat_to_matrix(clip.root_quat[t])
-        edges = [transform("world", self.kin.root, stamp, root, self.prefix)]
-        edges += [transform(a, b, stamp, m, self.prefix)
-                  for a, b, m in self.kin.joint_transforms(dict(zip(clip.joint_names, clip.joint_pos[t])))]
-        self.pub_tf.publish(TFMessage(transforms=edges))
+        self.pub_tf.publish(TFMessage(transforms=tf_tree(self.kin, clip.root_pos[t], clip.root_quat[t],
+                                                         clip.joint_names, clip.joint_pos[t], stamp, self.prefix)))
 
 
 def main(args=None) -> int:

@@ -1,71 +1,11 @@
-"""Conversions between the simulator core's arrays and ROS messages."""
+"""The simulator core's state and events as ROS messages (geometry: bob_description.ros_tf)."""
 from __future__ import annotations
 
-import numpy as np
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Pose, Quaternion, TransformStamped, Vector3
-
+from bob_description.ros_tf import point, pose, stamp, vector
 from bob_interfaces.msg import BobState, TaskEvent
 
 from .simulator import SimState
 from .tasks import Event
-
-
-def stamp(t: float) -> Time:
-    ns = int(round(t * 1e9))          # round once, then split: 5.9999999999 s is 6 s, not 5 s
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def stamp_to_sec(s: Time) -> float:
-    return s.sec + s.nanosec * 1e-9
-
-
-def point(p) -> Point:
-    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-
-
-def vector(v) -> Vector3:
-    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-
-def quaternion(q_wxyz) -> Quaternion:
-    return Quaternion(w=float(q_wxyz[0]), x=float(q_wxyz[1]), y=float(q_wxyz[2]), z=float(q_wxyz[3]))
-
-
-def pose(p, q_wxyz) -> Pose:
-    return Pose(position=point(p), orientation=quaternion(q_wxyz))
-
-
-def matrix_to_quat_wxyz(r: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> unit quaternion (w, x, y, z), numerically robust (Shepperd)."""
-    m = r
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0:
-        s = np.sqrt(tr + 1.0) * 2
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-    else:
-        s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-    q = np.asarray(q)
-    return q / np.linalg.norm(q)
-
-
-def transform(parent: str, child: str, t, mat: np.ndarray, prefix: str = "") -> TransformStamped:
-    """A TF edge from a 4x4 pose; `prefix` namespaces both frames except 'world'."""
-    msg = TransformStamped()
-    msg.header.stamp = t
-    msg.header.frame_id = parent if parent == "world" else prefix + parent
-    msg.child_frame_id = prefix + child
-    p, q = mat[:3, 3], matrix_to_quat_wxyz(mat[:3, :3])
-    msg.transform.translation = vector(p)
-    msg.transform.rotation = quaternion(q)
-    return msg
 
 
 def state_msg(s: SimState, joint_names, body_names) -> BobState:

@@ -39,7 +39,9 @@ from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 
 from . import topics
-from .ros_convert import event_msg, quaternion, point, state_msg, stamp, transform
+from bob_description.ros_tf import point, quaternion, stamp, tf_tree
+
+from .ros_convert import event_msg, state_msg
 from .simulator import BobSimulator, CommandError
 from .tasks import Event, EventType, Goal, GoalError, GoalType
 from .world import WorldConfig
@@ -246,10 +248,11 @@ class SimNode(Node):
                         effort=self.sim.data.actuator_force[self.sim.layout.actuator_idx].tolist())
         js.header.stamp = t
         self.pub_joints.publish(js)
-        tfs = self._tf(s.root_pos, s.root_quat, s.joint_pos, t, "")
+        tfs = tf_tree(self.kin, s.root_pos, s.root_quat, self.joint_names, s.joint_pos, t)
         ref = self.sim.reference_pose() if self.publish_reference else None
         if ref is not None:
-            tfs += self._tf(ref.root_pos, ref.root_quat, ref.joint_pos, t, topics.REFERENCE_PREFIX)
+            tfs += tf_tree(self.kin, ref.root_pos, ref.root_quat, self.joint_names, ref.joint_pos, t,
+                           topics.REFERENCE_PREFIX)
             rjs = JointState(name=self.joint_names, position=ref.joint_pos.tolist(),
                              velocity=ref.joint_vel.tolist())
             rjs.header.stamp = t
@@ -262,19 +265,6 @@ class SimNode(Node):
         s = s or self.sim.state()
         self.pub_state.publish(state_msg(s, self.joint_names, self.body_names))
         self._last_publish_wall = time.monotonic()
-
-    def _tf(self, root_pos, root_quat, joint_pos, t, prefix: str) -> list:
-        root = np.eye(4)
-        root[:3, 3] = root_pos
-        w, x, y, z = root_quat
-        root[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-        out = [transform("world", self.kin.root, t, root, prefix)]
-        positions = dict(zip(self.joint_names, joint_pos))
-        out += [transform(parent, child, t, mat, prefix) for parent, child, mat in
-                self.kin.joint_transforms(positions)]
-        return out
 
     def publish_markers(self) -> None:
         t = stamp(self.sim.time)
