@@ -11,7 +11,10 @@ from .ppo.networks import ActorCritic
 
 
 class LoadedPolicy:
-    def __init__(self, folder: Path, num_obs: int, joint_names: list[str]):
+    def __init__(self, folder: Path, num_obs: int, joint_names: list[str], threads: int = 0):
+        if threads:
+            # One small forward pass per control step: a thread pool only adds latency.
+            torch.set_num_threads(threads)
         self.folder = Path(folder)
         self.meta = read_meta(self.folder)
         check_compatible(self.meta, num_obs, joint_names, str(self.folder))

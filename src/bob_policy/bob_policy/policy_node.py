@@ -2,8 +2,9 @@
 
 Answers every state with one command carrying the state's step, so it drives the
 simulator in lock-step as well as in real time. The controller comes from the
-`controller` parameter; for now `clip_tracking` (follow the `clip` parameter's
-reference), learned policies join here.
+`controller` parameter: `clip_tracking` (follow the `clip` parameter's
+reference as PD targets) or `policy` (a trained policy: the `policy` parameter
+names a shipped policy, e.g. `walk`, or a checkpoint folder).
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim import topics
 
-from .controllers import ClipTracking, Observation
+from .controllers import ClipTracking, LearnedImitation, Observation
+from .library import resolve_policy
 
 CONTROL_DT = 1.0 / 30.0
 
@@ -29,16 +31,21 @@ class PolicyNode(Node):
         super().__init__("bob_policy")
         self.declare_parameter("controller", "clip_tracking")
         self.declare_parameter("clip", "walk")
+        self.declare_parameter("policy", "walk")
         self.declare_parameter("control_rate", 30.0)
         kind = self.get_parameter("controller").value
-        if kind != "clip_tracking":
-            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking")
-        clip_name = self.get_parameter("clip").value
-        try:
-            clip = load_clip(resolve_clip(clip_name))
-        except ClipError as exc:
-            raise ValueError(f"clip {clip_name!r}: {exc}") from None
-        self.controller = ClipTracking(clip, 1.0 / float(self.get_parameter("control_rate").value))
+        dt = 1.0 / float(self.get_parameter("control_rate").value)
+        if kind == "clip_tracking":
+            clip_name = self.get_parameter("clip").value
+            try:
+                clip = load_clip(resolve_clip(clip_name))
+            except ClipError as exc:
+                raise ValueError(f"clip {clip_name!r}: {exc}") from None
+            self.controller = ClipTracking(clip, dt)
+        elif kind == "policy":
+            self.controller = LearnedImitation(resolve_policy(self.get_parameter("policy").value), dt)
+        else:
+            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy")
         self.pub = self.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
         self.pub_events = self.create_publisher(TaskEvent, topics.EVENTS.name, topics.qos(topics.EVENTS))
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
@@ -47,17 +54,29 @@ class PolicyNode(Node):
 
     def on_state(self, msg: BobState) -> None:
         start = time.perf_counter()
-        obs = Observation(time=msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, step=msg.step,
-                          root_pos=np.array([msg.root_pose.position.x, msg.root_pose.position.y,
-                                             msg.root_pose.position.z]),
-                          root_quat=np.array([msg.root_pose.orientation.w, msg.root_pose.orientation.x,
-                                              msg.root_pose.orientation.y, msg.root_pose.orientation.z]),
-                          joint_pos=np.asarray(msg.joint_positions), joint_vel=np.asarray(msg.joint_velocities))
-        targets = self.controller.act(obs)
+        try:
+            targets = self.controller.act(observation(msg))
+        except ValueError as exc:       # e.g. NaN in the state: say so, send nothing
+            self.get_logger().error(f"step {msg.step}: {exc}")
+            return
         cmd = JointCommand(step=msg.step, positions=np.asarray(targets, dtype=float).tolist())
         cmd.header.stamp = msg.header.stamp
         self.pub.publish(cmd)
         self.latencies.append(time.perf_counter() - start)
+
+
+def _xyz(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
+
+
+def observation(msg: BobState) -> Observation:
+    """A controller's view of a BobState message."""
+    q = msg.root_pose.orientation
+    return Observation(time=msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, step=msg.step,
+                       root_pos=_xyz(msg.root_pose.position), root_quat=np.array([q.w, q.x, q.y, q.z]),
+                       joint_pos=np.asarray(msg.joint_positions), joint_vel=np.asarray(msg.joint_velocities),
+                       root_lin_vel=_xyz(msg.root_twist.linear), root_ang_vel=_xyz(msg.root_twist.angular),
+                       body_pos=np.array([_xyz(p.position) for p in msg.body_poses]))
 
 
 def main(args=None) -> int:

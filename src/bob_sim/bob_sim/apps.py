@@ -87,7 +87,32 @@ PLAYBACK = App(
     build=_playback,
 )
 
-APPS: dict[str, App] = {app.name: app for app in (PLAYBACK,)}
+def _policy_clip(policy: str) -> str:
+    """The clip a shipped policy imitates (its checkpoint metadata says)."""
+    from bob_policy.library import resolve_policy
+    from bob_policy.checkpoint import read_meta
+    return read_meta(resolve_policy(policy))["config"]["env"]["clip"]
+
+
+def _imitation(args: dict[str, str]) -> list[NodeSpec]:
+    clip = _policy_clip(args["policy"])
+    nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": "free", "reset_mode": "clip"})
+    nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
+                          {"controller": "policy", "policy": args["policy"]}))
+    return nodes
+
+
+IMITATION = App(
+    name="imitation",
+    description="A trained imitation policy drives Bob in full physics (root free), "
+                "its reference clip shown beside him as a ghost.",
+    arguments=COMMON + (
+        AppArg("policy", "walk", "a shipped policy's name (src/bob_policy/policies/) or a checkpoint folder"),
+    ),
+    build=_imitation,
+)
+
+APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION)}
 
 
 def parse_launch_args(items: list[str]) -> dict[str, str]:

@@ -26,15 +26,26 @@ class ObservationBuilder:
         self.size = 1 + 6 + 6 + 2 * j + 3 * (b - 1) + 2 + j + 3 + 6
 
     def build(self, qpos: np.ndarray, qvel: np.ndarray, sensors: np.ndarray, frame: np.ndarray) -> np.ndarray:
-        lay, s, ref = self.layout, self.s, self.ref
-        n = qpos.shape[0]
+        """From the batched simulator's arrays (MuJoCo qpos/qvel, sensordata)."""
+        lay, s = self.layout, self.s
         a, v = lay.root_qpos, lay.root_qvel
-        root_pos, root_quat = qpos[:, a:a + 3], qpos[:, a + 3:a + 7]
+        root_quat = qpos[:, a + 3:a + 7]
+        return self.from_state(root_pos=qpos[:, a:a + 3], root_quat=root_quat,
+                               root_lin_vel=qvel[:, v:v + 3],
+                               root_ang_vel=quat_rotate(root_quat, qvel[:, v + 3:v + 6]),
+                               joint_pos=qpos[:, lay.qpos_idx], joint_vel=qvel[:, lay.qvel_idx],
+                               body_pos=sensors[:, s.body_pos], frame=frame)
+
+    def from_state(self, root_pos, root_quat, root_lin_vel, root_ang_vel, joint_pos, joint_vel, body_pos,
+                   frame) -> np.ndarray:
+        """From Bob's state in world terms (what /bob/state carries); velocities in the world frame."""
+        ref = self.ref
+        n = root_pos.shape[0]
         inv = yaw_quat(-heading(root_quat))
         local_quat = quat_mul(inv, root_quat)
-        lin = quat_rotate(inv, qvel[:, v:v + 3])
-        ang = quat_rotate(local_quat, qvel[:, v + 3:v + 6])        # body-frame angular velocity -> heading frame
-        body = sensors[:, s.body_pos][:, 1:] - root_pos[:, None, :]
+        lin = quat_rotate(inv, root_lin_vel)
+        ang = quat_rotate(inv, root_ang_vel)
+        body = body_pos[:, 1:] - root_pos[:, None, :]
         body = quat_rotate(np.broadcast_to(inv[:, None, :], body.shape[:-1] + (4,)), body)
         i_next, _ = ref.index(frame + 1)
         phase = 2 * np.pi * ref.phase(frame)
@@ -42,6 +53,6 @@ class ObservationBuilder:
         ref_quat = quat_mul(inv, ref.root_quat[i_next])
         return np.concatenate([
             root_pos[:, 2:3], tangent_normal(local_quat), lin, ang,
-            qpos[:, lay.qpos_idx], 0.1 * qvel[:, lay.qvel_idx], body.reshape(n, -1),
+            joint_pos, 0.1 * joint_vel, body.reshape(n, -1),
             np.cos(phase)[:, None], np.sin(phase)[:, None],
             ref.joint_pos[i_next], quat_rotate(inv, ref_root), tangent_normal(ref_quat)], axis=1)

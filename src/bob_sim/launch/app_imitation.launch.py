@@ -1,0 +1,11 @@
+"""A trained policy drives Bob: `ros2 launch bob_sim app_imitation.launch.py policy:=walk`.
+
+The app is defined once in bob_sim.apps; `./bob launch imitation` runs the same
+definition where `launch` is not installed.
+"""
+from bob_sim.apps import APPS
+from bob_sim.launch_support import launch_description
+
+
+def generate_launch_description():
+    return launch_description(APPS["imitation"])
