@@ -215,12 +215,24 @@ def main(argv: Optional[list[str]] = None) -> int:
         print(f"bob train: {out} already has a checkpoint; pass --resume or choose --out", file=sys.stderr)
         return 2
     command = "./bob train " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    import signal
+    signal.signal(signal.SIGTERM, _interrupt)     # a session or job manager stopping us: save, then exit
     try:
-        Trainer(cfg, out, resume=args.resume).train(command)
+        trainer = Trainer(cfg, out, resume=args.resume)
     except CheckpointError as exc:
         print(f"bob train: {exc}", file=sys.stderr)
         return 2
+    try:
+        trainer.train(command)
+    except KeyboardInterrupt:
+        path = trainer.save(command)
+        print(f"[train {cfg.name}] interrupted: saved {path} at {trainer.samples / 1e6:.2f} M samples", flush=True)
+        return 130
     return 0
+
+
+def _interrupt(*_) -> None:
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":
