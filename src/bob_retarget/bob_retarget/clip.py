@@ -163,6 +163,7 @@ class Clip:
         os.close(fd)
         try:
             np.savez_compressed(tmp, version=np.array(CLIP_VERSION), meta=np.array(json.dumps(meta)), **arrays)
+            os.chmod(tmp, 0o644)     # mkstemp makes 0600; clips are shared files
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):
