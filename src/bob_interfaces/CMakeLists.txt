@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/BobState.msg"
   "msg/JointCommand.msg"
   "msg/TaskEvent.msg"
+  "msg/ReferenceMotion.msg"
   "srv/ResetSim.srv"
   "srv/Retarget.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs

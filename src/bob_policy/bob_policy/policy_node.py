@@ -2,28 +2,42 @@
 
 Answers every state with one command carrying the state's step, so it drives the
 simulator in lock-step as well as in real time. The controller comes from the
-`controller` parameter: `clip_tracking` (follow the `clip` parameter's
-reference as PD targets) or `policy` (a trained policy: the `policy` parameter
-names a shipped policy, e.g. `walk`, or a checkpoint folder).
+`controller` parameter:
+- `clip_tracking`: follow the `clip` parameter's reference as PD targets;
+- `policy`: a trained policy (the `policy` parameter names a shipped policy,
+  e.g. `walk`, or a checkpoint folder);
+- `skills`: a policy set (`policy_set`: a name in config/policy_sets/ or a YAML
+  path) run by the skill manager (bob_policy.skills): skills switched on
+  /skill_select and by strike goals on /task_goal, hits from /bob/events; each
+  skill's reference goes out on /bob/reference, each switch as a SKILL_CHANGED
+  event, refused input as a REJECTED event.
+With `stats_file` set, the node writes its latency statistics there as JSON when
+it exits (what `./bob bench app` reads).
 """
 from __future__ import annotations
 
+import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import rclpy
 from rclpy.node import Node
 
-from bob_interfaces.msg import BobState, JointCommand, TaskEvent
+from bob_description.ros_tf import stamp, vector
+from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, SkillSelect, TaskEvent, TaskGoal
 from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim import topics
+from bob_sim.ros_convert import event_msg
+from bob_sim.timing import summary
 
 from .controllers import ClipTracking, LearnedImitation, Observation
 from .library import resolve_policy
 
 CONTROL_DT = 1.0 / 30.0
+SOURCE = "bob_policy"
 
 
 class PolicyNode(Node):
@@ -32,30 +46,117 @@ class PolicyNode(Node):
         self.declare_parameter("controller", "clip_tracking")
         self.declare_parameter("clip", "walk")
         self.declare_parameter("policy", "walk")
+        self.declare_parameter("policy_set", "strike")
+        self.declare_parameter("initial_skill", "")
+        self.declare_parameter("world_config", "")
         self.declare_parameter("control_rate", 30.0)
+        self.declare_parameter("stats_file", "")
         kind = self.get_parameter("controller").value
-        dt = 1.0 / float(self.get_parameter("control_rate").value)
+        self.dt = 1.0 / float(self.get_parameter("control_rate").value)
+        self.manager = None
+        self.pub = self.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
+        self.pub_events = self.create_publisher(TaskEvent, topics.EVENTS.name, topics.qos(topics.EVENTS))
         if kind == "clip_tracking":
             clip_name = self.get_parameter("clip").value
             try:
                 clip = load_clip(resolve_clip(clip_name))
             except ClipError as exc:
                 raise ValueError(f"clip {clip_name!r}: {exc}") from None
-            self.controller = ClipTracking(clip, dt)
+            self.controller = ClipTracking(clip, self.dt)
         elif kind == "policy":
-            self.controller = LearnedImitation(resolve_policy(self.get_parameter("policy").value), dt)
+            self.controller = LearnedImitation(resolve_policy(self.get_parameter("policy").value), self.dt)
+        elif kind == "skills":
+            self._start_skills()
         else:
-            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy")
-        self.pub = self.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
-        self.pub_events = self.create_publisher(TaskEvent, topics.EVENTS.name, topics.qos(topics.EVENTS))
+            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy, skills")
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
+        self.parse_times: list[float] = []
+        self.last_time = 0.0
+        self._feet = None
         self.get_logger().info(f"controller {self.controller.name}")
 
+    # -- skills ------------------------------------------------------------------------
+    def _start_skills(self) -> None:
+        from bob_description.spec import load_spec
+        from bob_sim.world import WorldConfig
+
+        from .skill_controllers import load_skills
+        from .skills import SkillManager, load_policy_set
+
+        pset = load_policy_set(self.get_parameter("policy_set").value)
+        controllers, resolved, problems = load_skills(pset, self.dt, log=self.get_logger().info)
+        world = WorldConfig.load(self.get_parameter("world_config").value or None)
+        self.manager = SkillManager(pset, controllers, resolved, self.dt, load_spec().link_names,
+                                    initial=self.get_parameter("initial_skill").value or None,
+                                    world_strike=world.strike)
+        for why in problems:
+            # Published with the first state, when the recorder is surely listening.
+            self.manager.reject(f"policy set {pset.name!r}: {why}")
+            self.get_logger().warning(why)
+        self.controller = self.manager
+        self.pub_reference = self.create_publisher(ReferenceMotion, topics.REFERENCE.name,
+                                                   topics.qos(topics.REFERENCE))
+        self.create_subscription(SkillSelect, topics.SKILL_SELECT.name, self.on_select,
+                                 topics.qos(topics.SKILL_SELECT))
+        self.create_subscription(TaskGoal, topics.TASK_GOAL.name, self.on_goal, topics.qos(topics.TASK_GOAL))
+        self.create_subscription(TaskEvent, topics.EVENTS.name, self.on_event, topics.qos(topics.EVENTS))
+
+    def _flush_events(self) -> None:
+        for e in self.manager.pending:
+            self.pub_events.publish(event_msg(e, self.last_time, SOURCE))
+        self.manager.pending = []
+
+    def on_select(self, msg: SkillSelect) -> None:
+        why = self.manager.select(msg.name, msg.index, list(msg.one_hot))
+        if why:
+            self.get_logger().warning(f"rejected: {why}")
+        else:
+            self.get_logger().info(f"skill {self.manager.wanted!r} selected")
+        self._flush_events()
+
+    def on_goal(self, msg: TaskGoal) -> None:
+        if msg.header.frame_id not in ("", "world"):
+            return          # the simulator refuses it, with the reason
+        p = msg.position
+        why = self.manager.set_goal(msg.type, (p.x, p.y, p.z), msg.radius, msg.limb, msg.min_speed, msg.timeout,
+                                    msg.id)
+        if why:
+            self.get_logger().warning(f"not pursued: {why}")
+        self._flush_events()
+
+    def on_event(self, msg: TaskEvent) -> None:
+        if msg.source != SOURCE:
+            self.manager.on_event(msg.type, msg.goal_id, msg.source)
+
+    def _publish_reference(self, r) -> None:
+        p = r.placement
+        msg = ReferenceMotion(episode=r.episode, step=r.step, skill=r.skill, controller=r.controller,
+                              stand_in=r.stand_in, clip=r.clip, clip_time=p.clip_time, yaw=p.yaw,
+                              offset=vector(p.offset))
+        msg.header.stamp = stamp(r.time)
+        msg.header.frame_id = "world"
+        self.pub_reference.publish(msg)
+
+    # -- every state -----------------------------------------------------------------------
     def on_state(self, msg: BobState) -> None:
         start = time.perf_counter()
         try:
-            targets = self.controller.act(observation(msg))
+            if self.manager is not None:
+                s = self.skill_state(msg)
+                self.parse_times.append(time.perf_counter() - start)
+                self.last_time = s.time
+                result = self.manager.step(s)
+                # The reference first: the simulator carries the root on it from the next step.
+                if result.reference is not None:
+                    self._publish_reference(result.reference)
+                for e in result.events:
+                    self.pub_events.publish(event_msg(e, s.time, SOURCE))
+                for line in result.log:
+                    self.get_logger().info(line)
+                targets = result.targets
+            else:
+                targets = self.controller.act(observation(msg))
         except ValueError as exc:       # e.g. NaN in the state: say so, send nothing
             self.get_logger().error(f"step {msg.step}: {exc}")
             return
@@ -63,6 +164,23 @@ class PolicyNode(Node):
         cmd.header.stamp = msg.header.stamp
         self.pub.publish(cmd)
         self.latencies.append(time.perf_counter() - start)
+
+    def skill_state(self, msg: BobState):
+        from .skills import FEET, SkillState
+        contact = msg.body_ground_contact
+        if self._feet is None or len(msg.body_names) != self._feet[0]:
+            names = list(msg.body_names)
+            self._feet = (len(names), [names.index(f) for f in FEET])
+        o = observation(msg)
+        feet = np.array([bool(contact[i]) for i in self._feet[1]]) if len(contact) == self._feet[0] else np.zeros(2, bool)
+        return SkillState(episode=msg.episode, step=msg.step, time=o.time, root_pos=o.root_pos,
+                          root_quat=o.root_quat, root_lin_vel=o.root_lin_vel, root_ang_vel=o.root_ang_vel,
+                          joint_pos=o.joint_pos, joint_vel=o.joint_vel, body_pos=o.body_pos, foot_contact=feet)
+
+    def statistics(self) -> dict:
+        return {"controller": self.controller.name, "commands": len(self.latencies),
+                "latency_ms": summary(np.array(self.latencies) * 1e3),
+                "parse_ms": summary(np.array(self.parse_times) * 1e3)}
 
 
 def _xyz(v) -> np.ndarray:
@@ -93,10 +211,15 @@ def main(args=None) -> int:
         pass
     finally:
         if node.latencies:
-            lat = np.array(node.latencies) * 1e3
+            stats = node.statistics()
+            lat = stats["latency_ms"]
             # print, not the logger: after Ctrl-C the ROS context (and /rosout) is gone.
-            print(f"[bob_policy] {len(lat)} commands, latency p50 {np.percentile(lat, 50):.2f} ms "
-                  f"p99 {np.percentile(lat, 99):.2f} ms", file=sys.stderr)
+            print(f"[bob_policy] {stats['commands']} commands, latency p50 {lat['p50']:.2f} ms "
+                  f"p99 {lat['p99']:.2f} ms", file=sys.stderr)
+            out = node.get_parameter("stats_file").value
+            if out:
+                Path(out).parent.mkdir(parents=True, exist_ok=True)
+                Path(out).write_text(json.dumps(stats, indent=2) + "\n")
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -112,7 +112,59 @@ IMITATION = App(
     build=_imitation,
 )
 
-APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION)}
+def _strike_plan(policy_set: str, initial: str) -> tuple[str, bool]:
+    """(initial skill's reference clip, whether any skill runs a clip-tracking stand-in),
+    resolved as the policy node will resolve them."""
+    from bob_policy.skills import PolicySetError, load_policy_set, resolve_skill
+    pset = load_policy_set(policy_set)
+    resolved = {}
+    for spec in pset.skills:
+        try:
+            resolved[spec.name] = resolve_skill(spec)
+        except PolicySetError:
+            pass            # the node leaves it out and says why
+    if not resolved:
+        raise ValueError(f"policy set {pset.name!r}: no skill has anything to run")
+    first = initial if initial in resolved else pset.initial if pset.initial in resolved else next(iter(resolved))
+    return resolved[first].clip, any(r.kind == "clip_tracking" for r in resolved.values())
+
+
+def _strike(args: dict[str, str]) -> list[NodeSpec]:
+    clip, stand_in = _strike_plan(args["policy_set"], args["initial_skill"])
+    root_mode = args["root_mode"]
+    if root_mode == "auto":
+        # A clip-tracking stand-in has no balance of its own: it needs its root carried.
+        root_mode = "reference" if stand_in else "free"
+    script = bool(args["script"])
+    # Lock-step waits for the policy node, the recorder and the script node: none misses a step.
+    nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": root_mode, "reset_mode": "clip",
+                                 "min_subscribers": 1 + bool(args["record"]) + script})
+    nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
+                          {"controller": "skills", "policy_set": args["policy_set"],
+                           "initial_skill": args["initial_skill"], "world_config": args["world_config"],
+                           "stats_file": args["stats"]}))
+    if script:
+        nodes.append(NodeSpec("bob_sim", "script_node", "bob_script", {"script": args["script"]}))
+    return nodes
+
+
+STRIKE = App(
+    name="strike",
+    description="Bob switches skills on /skill_select and strikes targets from /task_goal with a policy set "
+                "(trained policies, or clip-tracking stand-ins until they exist); optionally scripted.",
+    arguments=COMMON + (
+        AppArg("policy_set", "strike", "policy set: a name in bob_policy's config/policy_sets/ or a YAML path"),
+        AppArg("initial_skill", "", "skill to start with (default: the policy set's `initial`)"),
+        AppArg("root_mode", "auto", "free (full physics), reference (root carried on the running skill's "
+                                    "reference), or auto: reference when a skill runs a clip-tracking stand-in"),
+        AppArg("script", "", "scripted run: selections and targets at simulated times (a name in bob_sim's "
+                             "config/scripts/, e.g. strike_demo, or a YAML path); empty: none"),
+        AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),
+    ),
+    build=_strike,
+)
+
+APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION, STRIKE)}
 
 
 def parse_launch_args(items: list[str]) -> dict[str, str]:

@@ -4,7 +4,9 @@ Publishes /clock, /robot_description (latched), /joint_states, /tf (world ->
 pelvis and every URDF link, as robot_state_publisher would), /bob/state,
 /bob/events and /markers; with a reference clip also the ghost under the TF
 prefix `reference/` and /reference/joint_states. Takes PD targets on
-/bob/command, goals on /task_goal and resets on /bob/reset.
+/bob/command, goals on /task_goal, resets on /bob/reset and the reference to
+follow on /bob/reference (the policy node's skill: clip, clip time and where it
+lies in the world; root mode `reference` carries Bob's root along it).
 
 Modes:
 - lockstep: one control step per command whose `step` matches the state it
@@ -33,14 +35,15 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from bob_description.kinematics import UrdfKinematics
 from bob_description.model import default_urdf_path
-from bob_interfaces.msg import BobState, JointCommand, TaskEvent, TaskGoal
+from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, TaskEvent, TaskGoal
 from bob_interfaces.srv import ResetSim
 from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 
 from . import topics
-from bob_description.ros_tf import point, quaternion, stamp, tf_tree
+from bob_description.ros_tf import point, quaternion, stamp, stamp_to_sec, tf_tree
 
+from .placement import Placement
 from .ros_convert import event_msg, state_msg
 from .simulator import BobSimulator, CommandError
 from .tasks import Event, EventType, Goal, GoalError, GoalType
@@ -103,6 +106,9 @@ class SimNode(Node):
         self.pub_ref_joints = pub(topics.REFERENCE_JOINT_STATES, JointState)
         self.create_subscription(JointCommand, topics.COMMAND.name, self.on_command, topics.qos(topics.COMMAND))
         self.create_subscription(TaskGoal, topics.TASK_GOAL.name, self.on_goal, topics.qos(topics.TASK_GOAL))
+        self.create_subscription(ReferenceMotion, topics.REFERENCE.name, self.on_reference,
+                                 topics.qos(topics.REFERENCE))
+        self._clips = {p("reference_clip"): clip} if clip is not None else {}
         self.create_service(ResetSim, topics.RESET_SERVICE, self.on_reset)
         self.pub_description.publish(String(data=self.urdf_text))
 
@@ -180,6 +186,26 @@ class SimNode(Node):
         self.pub_events.publish(event_msg(Event(EventType.GOAL_SET, kind, goal.id, tuple(goal.position)),
                                           self.sim.time, SOURCE))
         self.publish_markers()
+
+    def on_reference(self, msg: ReferenceMotion) -> None:
+        if msg.episode != self.sim.episode:
+            # Sent for an episode that is over (a reset crossed it): the policy node resends.
+            self.get_logger().info(f"ignoring the reference for episode {msg.episode} (now {self.sim.episode})")
+            return
+        numbers = (msg.clip_time, msg.yaw, msg.offset.x, msg.offset.y, msg.offset.z)
+        try:
+            if not all(np.isfinite(numbers)):
+                raise ValueError("NaN or infinite clip time, yaw or offset")
+            clip = self._clips.get(msg.clip) or load_clip(resolve_clip(msg.clip))
+            placement = Placement(msg.clip_time, stamp_to_sec(msg.header.stamp), msg.yaw,
+                                  np.array([msg.offset.x, msg.offset.y, msg.offset.z]))
+            self.sim.set_reference(clip, placement)
+        except (ValueError, ClipError) as exc:
+            self._reject(f"reference {msg.clip!r} for skill {msg.skill!r}: {exc}")
+            return
+        self._clips[msg.clip] = clip
+        self.get_logger().info(f"reference: skill {msg.skill} ({msg.controller}), clip {msg.clip} "
+                               f"from {msg.clip_time:.2f} s at step {msg.step}")
 
     def on_reset(self, request: ResetSim.Request, response: ResetSim.Response):
         try:

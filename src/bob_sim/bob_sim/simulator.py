@@ -5,11 +5,13 @@ Root modes:
 - "free": full physics (what policies face);
 - "reference": the pelvis is carried along the reference clip's root path and
   the joints follow PD targets (physics-based tracking with the root held);
+  the reference is placed in the world and in time by a `Placement` (a skill
+  that starts mid-run starts its clip where Bob is);
 - "fixed": the pelvis is pinned where the last reset put it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import mujoco
@@ -20,6 +22,7 @@ from bob_description.spec import load_spec
 from bob_retarget.clip import Clip
 from bob_retarget.sampler import ClipSampler, ReferencePose
 
+from .placement import Placement
 from .tasks import Event, EventType, Goal, GoalMonitor
 from .world import FLOOR_GEOM, TARGET_BODY, TARGET_GEOM, WorldConfig, build_world
 
@@ -75,6 +78,7 @@ class BobSimulator:
         self._pelvis = self.model.body("pelvis").id
         self.goals = GoalMonitor(self.model, self.config.strike, self._target_geom)
         self.reference: Optional[ClipSampler] = None
+        self.placement = Placement()
         self.set_reference(reference)
         self.set_root_mode(root_mode)
         self.step_count = 0
@@ -84,10 +88,15 @@ class BobSimulator:
         self.reset()
 
     # -- configuration -----------------------------------------------------------
-    def set_reference(self, clip: Optional[Clip]) -> None:
+    def set_reference(self, clip: Optional[Clip], placement: Optional[Placement] = None) -> None:
+        """The clip Bob is meant to follow (ghost, root in root mode "reference"), placed in
+        the world and in time; by default its own frame, clip time = simulation time."""
         if clip is not None:
             clip.validate(self.layout)
+        if clip is None and getattr(self, "root_mode", None) == "reference":
+            raise ValueError("root mode 'reference' needs a reference clip")
         self.reference = ClipSampler(clip) if clip is not None else None
+        self.placement = placement or Placement()
 
     def set_root_mode(self, mode: str) -> None:
         if mode not in ROOT_MODES:
@@ -126,6 +135,8 @@ class BobSimulator:
             self.data.ctrl[self.layout.actuator_idx] = pose.joint_pos
             if sampler is self.reference:
                 self.data.time = phase * sampler.clip.duration
+        # A new episode starts the reference in its own frame again (clip time = simulation time).
+        self.placement = Placement()
         mujoco.mj_forward(self.model, self.data)
         self._fixed_root = self.data.qpos[self.layout.root_qpos:self.layout.root_qpos + 7].copy()
         self.step_count = 0
@@ -179,7 +190,7 @@ class BobSimulator:
     def _hold_root(self, t: float) -> None:
         a, v = self.layout.root_qpos, self.layout.root_qvel
         if self.root_mode == "reference":
-            self._set_root(self.reference.sample(t))
+            self._set_root(self.reference_pose(t))
         else:
             self.data.qpos[a:a + 7] = self._fixed_root
             self.data.qvel[v:v + 6] = 0.0
@@ -242,4 +253,13 @@ class BobSimulator:
         return total / masses.sum()
 
     def reference_pose(self, t: Optional[float] = None) -> Optional[ReferencePose]:
-        return None if self.reference is None else self.reference.sample(self.time if t is None else t)
+        """The placed reference at simulation time t (default: now), world frame."""
+        if self.reference is None:
+            return None
+        p = self.placement
+        pose = self.reference.sample(p.clip_time_at(self.time if t is None else t))
+        if p.unmoved:
+            return pose
+        return replace(pose, root_pos=p.point_to_world(pose.root_pos), root_quat=p.quat_to_world(pose.root_quat),
+                       root_lin_vel=p.vector_to_world(pose.root_lin_vel),
+                       root_ang_vel=p.vector_to_world(pose.root_ang_vel))

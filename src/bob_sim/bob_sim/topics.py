@@ -25,12 +25,15 @@ MARKERS = Topic("/markers", "visualization_msgs/msg/MarkerArray")
 SKILL_SELECT = Topic("/skill_select", "bob_interfaces/msg/SkillSelect", latched=True)
 TASK_GOAL = Topic("/task_goal", "bob_interfaces/msg/TaskGoal", latched=True)
 REFERENCE_JOINT_STATES = Topic("/reference/joint_states", "sensor_msgs/msg/JointState")
+# Not latched: a reference belongs to one episode of one simulator, and a restarted
+# simulator must not be handed the last run's (the policy node resends on every new episode).
+REFERENCE = Topic("/bob/reference", "bob_interfaces/msg/ReferenceMotion")
 
 RESET_SERVICE = "/bob/reset"
 
 # What an app records by default: everything needed to evaluate and to redraw a run.
 RECORDED = (CLOCK, ROBOT_DESCRIPTION, JOINT_STATES, TF, STATE, COMMAND, EVENTS, MARKERS,
-            SKILL_SELECT, TASK_GOAL, REFERENCE_JOINT_STATES)
+            SKILL_SELECT, TASK_GOAL, REFERENCE_JOINT_STATES, REFERENCE)
 BY_NAME = {t.name: t for t in RECORDED}
 
 # Reference frames of the ghost (the reference clip) carry this TF prefix.

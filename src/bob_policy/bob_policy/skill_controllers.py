@@ -1,0 +1,146 @@
+"""The controllers a skill runs, on a placed reference. ROS-free.
+
+Both follow a `ReferenceTrack` (the clip at the control rate, as in training)
+whose frame and world placement the skill manager chooses:
+- `TrackingSkill`: the reference's next frame as PD targets (clip tracking, the
+  stand-in while a skill's policy is not trained);
+- `PolicySkill`: a trained imitation policy, strike policies included. Bob's
+  state is mapped into the clip's own frame (the placement's inverse), so the
+  observation is exactly the training environment's
+  (bob_sim.envs.observations); a policy trained with a strike config also gets
+  the 4 numbers of bob_sim.envs.strike.StrikeTask.observe (target in the pelvis
+  heading frame, hit flag) from the current goal. The PD targets are the
+  training environment's: the reference's next frame plus the scaled action,
+  clipped to the joint ranges.
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Callable, Optional
+
+import numpy as np
+
+from bob_retarget.clip import load_clip
+from bob_retarget.library import resolve_clip
+from bob_sim.envs.observations import ObservationBuilder
+from bob_sim.envs.reference import ReferenceTrack
+from bob_sim.envs.strike import StrikeTask
+from bob_sim.placement import Placement
+
+from .checkpoint import read_meta
+from .policy import LoadedPolicy
+from .skills import FEET, PolicySet, PolicySetError, SkillState, StrikeInput, resolve_skill
+
+STRIKE_OBS = 4      # StrikeTask.obs_size: target (3) in the heading frame, hit flag
+
+
+class ReferenceSkill:
+    """A clip at the control rate (as training builds it) and its planted feet per frame."""
+
+    def __init__(self, clip_name: str, model, layout, dt: float):
+        clip = load_clip(resolve_clip(clip_name), layout)
+        self.track = ReferenceTrack.build(clip, model, layout, dt)
+        # The clip's own foot-contact labels (foot low and slow), sampled at the track's frames.
+        rows = np.minimum(np.round(np.arange(len(self.track.joint_pos)) * dt * clip.fps).astype(int),
+                          clip.num_frames - 1)
+        cols = [clip.foot_bodies.index(f) for f in FEET]
+        self.planted = np.asarray(clip.foot_contact, dtype=bool)[rows][:, cols]
+        self._frame = np.empty(1, dtype=np.int64)
+
+    def index(self, frame: int) -> int:
+        self._frame[0] = frame
+        return int(self.track.index(self._frame)[0][0])
+
+
+class TrackingSkill(ReferenceSkill):
+    takes_strike = False
+
+    def __init__(self, clip_name: str, model, layout, dt: float):
+        super().__init__(clip_name, model, layout, dt)
+        self.name = f"clip_tracking:{clip_name}"
+
+    def act(self, s: SkillState, frame: int, placement: Placement, strike: Optional[StrikeInput]) -> np.ndarray:
+        # One frame ahead: the servos lag by about a control step (as ClipTracking's lead).
+        return self.track.joint_pos[self.index(frame + 1)]
+
+
+def strike_observation(strike: StrikeInput, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
+    """The training task's own observe(): its layout cannot drift from what the policy learned.
+    Heading-frame offsets do not change under a placement, so world coordinates do."""
+    task = SimpleNamespace(target=np.asarray(strike.target, float)[None], hit=np.array([bool(strike.hit)]))
+    return StrikeTask.observe(task, root_pos[None], root_quat[None])[0]
+
+
+class PolicySkill(ReferenceSkill):
+    def __init__(self, folder, model, layout, dt: float):
+        meta = read_meta(folder)
+        env = meta["config"]["env"]
+        self.meta = meta
+        super().__init__(env["clip"], model, layout, dt)
+        self.obs = ObservationBuilder(layout, None, self.track)
+        self.strike_config = env.get("strike") or None
+        self.takes_strike = self.strike_config is not None
+        size = self.obs.size + (STRIKE_OBS if self.takes_strike else 0)
+        self.policy = LoadedPolicy(folder, size, list(layout.joint_names), threads=1)
+        self.scale = self.policy.action_scale
+        self.lo, self.hi = layout.joint_range.T
+        self.name = f"policy:{meta.get('name', folder)}"
+        self._cache: tuple = (None, None)
+
+    def _inverse(self, placement: Placement) -> Placement:
+        if self._cache[0] is not placement:
+            self._cache = (placement, placement.inverse())
+        return self._cache[1]
+
+    def observe(self, s: SkillState, frame: int, placement: Placement,
+                strike: Optional[StrikeInput]) -> np.ndarray:
+        """The observation the policy acts on: Bob's state taken into the clip's frame."""
+        inv = self._inverse(placement)
+        self._frame[0] = frame
+        if inv.unmoved:
+            root_pos, root_quat, lin, ang, body = s.root_pos, s.root_quat, s.root_lin_vel, s.root_ang_vel, s.body_pos
+        else:
+            root_pos, root_quat = inv.point_to_world(s.root_pos), inv.quat_to_world(s.root_quat)
+            lin, ang = inv.vector_to_world(s.root_lin_vel), inv.vector_to_world(s.root_ang_vel)
+            body = inv.point_to_world(s.body_pos)
+        obs = self.obs.from_state(root_pos[None], root_quat[None], lin[None], ang[None], s.joint_pos[None],
+                                  s.joint_vel[None], body[None], self._frame)[0]
+        if not self.takes_strike:
+            return obs
+        if strike is None:
+            raise ValueError("a strike policy needs a strike input (target and hit flag)")
+        return np.concatenate([obs, strike_observation(strike, s.root_pos, s.root_quat)])
+
+    def act(self, s: SkillState, frame: int, placement: Placement, strike: Optional[StrikeInput]) -> np.ndarray:
+        action = self.policy.act(self.observe(s, frame, placement, strike)[None])[0]
+        return np.clip(self.track.joint_pos[self.index(frame + 1)] + self.scale * action, self.lo, self.hi)
+
+
+def build_controller(kind: str, source: str, model, layout, dt: float):
+    return PolicySkill(source, model, layout, dt) if kind == "policy" else TrackingSkill(source, model, layout, dt)
+
+
+def load_skills(policy_set: PolicySet, dt: float, log: Callable[[str], None] = print):
+    """Every skill's controller: its first candidate that loads. Returns (controllers,
+    resolved, problems); a skill none of whose candidates loads is left out (problems
+    says why), and a PolicySetError is raised when no skill is left."""
+    from bob_description.model import load_bob
+    model, layout, _ = load_bob()
+    controllers, resolved, problems = {}, {}, []
+    for spec in policy_set.skills:
+        built = {}
+
+        def load(kind, source, built=built):
+            built["c"] = build_controller(kind, source, model, layout, dt)
+
+        try:
+            r = resolve_skill(spec, load)
+        except PolicySetError as exc:
+            problems.append(f"{exc}; skill {spec.name!r} left out")
+            continue
+        problems.extend(f"{n}; using {r.controller}" + (" (a stand-in)" if r.stand_in else "") for n in r.notes)
+        controllers[spec.name], resolved[spec.name] = built["c"], r
+        log(f"skill {spec.name}: {r.controller}" + (" (stand-in)" if r.stand_in else ""))
+    if not controllers:
+        raise PolicySetError(f"policy set {policy_set.name!r}: no skill could be loaded: {'; '.join(problems)}")
+    return controllers, resolved, problems

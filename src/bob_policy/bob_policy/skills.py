@@ -1,0 +1,531 @@
+"""Skills at run time: a policy set (data) and the skill manager. ROS-free.
+
+A *policy set* (config/policy_sets/*.yaml) names Bob's skills in index order;
+each lists what may drive it, best first: a shipped policy (or checkpoint
+folder), or `clip_tracking:<clip>` as the stand-in while the policy is not
+trained. It also says which skills take strike goals and with which limb, the
+skill an episode starts with, and how switches happen.
+
+The *skill manager* turns selections (/skill_select), strike goals
+(/task_goal) and the simulator's events into the skill that runs, and each
+state into PD targets from that skill's controller.
+
+How a switch happens, and why. The manager switches at a safe moment and
+phase-matched, rather than blending PD targets:
+  - it waits until a foot is planted: planted in the running skill's reference
+    now (the clip's own contact labels) and down for Bob too (touching the floor,
+    or within `foot_tolerance` of the reference foot's height), or at most
+    `max_wait` s. Not "both feet down": DeepMimic's walk has no double-support
+    frame at all (its labels run R...R.L...L), so a walk would never offer one;
+    a planted foot rules out what matters, switching mid-air or mid-kick;
+  - it starts the new skill on the frame of its reference nearest to Bob's
+    current pose (body positions in the pelvis heading frame, plus the root
+    velocity), and places that reference on Bob: same heading, same spot
+    (`Placement.aligning`; the original work's multi-skill switch also syncs the
+    reference's root and heading to the character).
+A learned imitation policy was trained from reference state initialisation:
+started on a reference frame, in that frame's pose. Matched this way, the new
+policy's first observation is close to a state it has been trained on. A blend
+of two policies' PD targets is a pose neither policy was trained to act from,
+and both policies' observations keep pointing at their own, diverging
+references while it lasts.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Protocol, Sequence
+
+import numpy as np
+import yaml
+
+from bob_description.paths import share_path
+from bob_sim.envs.reference import ReferenceTrack
+from bob_sim.envs.rotations import heading, quat_rotate, yaw_quat
+from bob_sim.placement import Placement
+from bob_sim.strike_points import strike_frame
+from bob_sim.tasks import Event, EventType, Goal, GoalType
+
+CLIP_TRACKING = "clip_tracking:"
+POLICY = "policy:"
+FEET = ("right_foot", "left_foot")      # the order of SkillState.foot_contact and of planted-foot labels
+
+
+class PolicySetError(ValueError):
+    """A policy set that cannot be used: the message says why."""
+
+
+class SelectionError(ValueError):
+    """A skill selection that is refused: the message says why."""
+
+
+# -- the policy set (data) ---------------------------------------------------------
+@dataclass(frozen=True)
+class SkillSpec:
+    name: str
+    use: tuple[str, ...]          # candidates, best first: "<policy>", "policy:<policy>", "clip_tracking:<clip>"
+    strike: str = ""              # limb of the strike goals it takes ("" none)
+    frames: Optional[tuple[int, int]] = None   # reference frames a switch may start on (default: see match_window)
+
+
+@dataclass(frozen=True)
+class SwitchConfig:
+    planted_foot: bool = True     # wait for a planted foot (see the module's doc) ...
+    max_wait: float = 1.0         # ... at most this many simulated seconds
+    foot_tolerance: float = 0.05  # m: Bob's foot this close in height to the reference's planted foot is down
+    velocity_weight: float = 0.1  # s: weight of the root velocity (m/s) against body positions (m) in the match
+
+
+@dataclass(frozen=True)
+class PolicySet:
+    name: str
+    initial: str
+    skills: tuple[SkillSpec, ...]
+    return_after_strike: bool = True
+    switch: SwitchConfig = SwitchConfig()
+    source: str = ""
+
+    @property
+    def names(self) -> list[str]:
+        return [s.name for s in self.skills]
+
+    def skill(self, name: str) -> SkillSpec:
+        return self.skills[self.names.index(name)]
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str = "") -> "PolicySet":
+        where = source or "policy set"
+        if not isinstance(d, dict):
+            raise PolicySetError(f"{where}: expected a mapping")
+        unknown = set(d) - {"name", "initial", "skills", "return_after_strike", "switch"}
+        if unknown:
+            raise PolicySetError(f"{where}: unknown keys {sorted(unknown)}")
+        skills = []
+        for i, s in enumerate(d.get("skills") or []):
+            if not isinstance(s, dict) or not s.get("name") or not s.get("use"):
+                raise PolicySetError(f"{where}: skill {i} needs a name and a `use` list")
+            extra = set(s) - {"name", "use", "strike", "frames"}
+            if extra:
+                raise PolicySetError(f"{where}: skill {s['name']!r}: unknown keys {sorted(extra)}")
+            use = (s["use"],) if isinstance(s["use"], str) else tuple(str(u) for u in s["use"])
+            frames = tuple(int(f) for f in s["frames"]) if s.get("frames") is not None else None
+            if frames is not None and (len(frames) != 2 or not 0 <= frames[0] < frames[1]):
+                raise PolicySetError(f"{where}: skill {s['name']!r}: frames must be [first, end) with first < end")
+            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames))
+        if not skills:
+            raise PolicySetError(f"{where}: no skills")
+        names = [s.name for s in skills]
+        if len(set(names)) != len(names):
+            raise PolicySetError(f"{where}: skill names repeat: {names}")
+        initial = str(d.get("initial") or names[0])
+        if initial not in names:
+            raise PolicySetError(f"{where}: initial skill {initial!r} is not one of {names}")
+        sw = d.get("switch") or {}
+        extra = set(sw) - set(SwitchConfig.__dataclass_fields__)
+        if extra:
+            raise PolicySetError(f"{where}: switch: unknown keys {sorted(extra)}")
+        switch = SwitchConfig(**{k: type(getattr(SwitchConfig, k))(v) for k, v in sw.items()})
+        return cls(str(d.get("name") or Path(source).stem), initial, tuple(skills),
+                   bool(d.get("return_after_strike", True)), switch, source)
+
+
+def policy_sets_dir() -> Path:
+    return share_path("bob_policy", "config", "policy_sets", source_root=Path(__file__).resolve().parent.parent)
+
+
+def load_policy_set(name_or_path: str) -> PolicySet:
+    """A policy set by name (config/policy_sets/<name>.yaml) or YAML path."""
+    path = Path(name_or_path)
+    if not path.is_file():
+        path = policy_sets_dir() / f"{name_or_path}.yaml"
+    if not path.is_file():
+        shipped = sorted(p.stem for p in policy_sets_dir().glob("*.yaml"))
+        raise PolicySetError(f"no policy set {name_or_path!r}: not a file, and not one of {shipped}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise PolicySetError(f"{path}: not YAML ({exc})") from None
+    return PolicySet.from_dict(data, str(path))
+
+
+# -- which candidate drives a skill --------------------------------------------------
+@dataclass(frozen=True)
+class Resolved:
+    """What drives a skill: a policy checkpoint folder or a clip to track."""
+    skill: str
+    kind: str                      # "policy" or "clip_tracking"
+    source: str                    # policy folder, or clip name
+    clip: str                      # the reference clip
+    stand_in: bool                 # a candidate before this one was not available
+    notes: tuple[str, ...] = ()    # why earlier candidates were passed over
+
+    @property
+    def controller(self) -> str:
+        return f"clip_tracking:{self.source}" if self.kind == "clip_tracking" else f"policy:{Path(self.source).name}"
+
+
+def candidate(text: str) -> tuple[str, str]:
+    if text.startswith(CLIP_TRACKING):
+        return "clip_tracking", text[len(CLIP_TRACKING):]
+    return "policy", text[len(POLICY):] if text.startswith(POLICY) else text
+
+
+def resolve_skill(spec: SkillSpec, load=None) -> Resolved:
+    """The first candidate of a skill that is there (policy metadata readable, clip
+    found); `load(kind, source)` may try harder (build the controller) and raise.
+    Raises PolicySetError when none is."""
+    from bob_retarget.clip import ClipError
+    from bob_retarget.library import resolve_clip
+
+    from .checkpoint import CheckpointError, read_meta
+    from .library import resolve_policy
+
+    notes = []
+    for i, text in enumerate(spec.use):
+        kind, source = candidate(text)
+        try:
+            if kind == "policy":
+                folder = resolve_policy(source)
+                clip = read_meta(folder)["config"]["env"]["clip"]
+                source = str(folder)
+            else:
+                resolve_clip(source)
+                clip = source
+            if load is not None:
+                load(kind, source)
+        except (CheckpointError, ClipError, KeyError, ValueError, OSError) as exc:
+            notes.append(f"skill {spec.name!r}: {text} is not available ({exc})")
+            continue
+        return Resolved(spec.name, kind, source, clip, stand_in=i > 0, notes=tuple(notes))
+    raise PolicySetError("; ".join(notes) or f"skill {spec.name!r}: nothing to use")
+
+
+# -- selections ----------------------------------------------------------------------
+def parse_selection(name: str, index: int, one_hot: Sequence[float], skills: Sequence[str]) -> str:
+    """The skill a SkillSelect names: exactly one of name, index (>= 0) or one-hot."""
+    given = [what for what, used in (("name", bool(name)), ("index", index != -1), ("one_hot", len(one_hot) > 0))
+             if used]
+    if len(given) != 1:
+        raise SelectionError(f"give exactly one of name, index or one_hot (got {given or 'none'})")
+    if name:
+        if name not in skills:
+            raise SelectionError(f"unknown skill {name!r}; skills: {list(skills)}")
+        return name
+    if index != -1:
+        if not 0 <= index < len(skills):
+            raise SelectionError(f"skill index {index} out of range 0-{len(skills) - 1}")
+        return skills[index]
+    v = np.asarray(one_hot, dtype=float)
+    if v.size != len(skills):
+        raise SelectionError(f"one_hot has {v.size} entries; the policy set has {len(skills)} skills")
+    if not np.all(np.isfinite(v)) or np.count_nonzero(v == 1.0) != 1 or np.count_nonzero(v) != 1:
+        raise SelectionError(f"one_hot {v.round(3).tolist()} is not one-hot (one 1.0, the rest 0.0)")
+    return skills[int(np.argmax(v))]
+
+
+# -- what the manager sees and drives -------------------------------------------------
+@dataclass(frozen=True)
+class SkillState:
+    """Bob's state as the manager needs it (world frame, canonical order)."""
+    episode: int
+    step: int
+    time: float
+    root_pos: np.ndarray
+    root_quat: np.ndarray
+    root_lin_vel: np.ndarray
+    root_ang_vel: np.ndarray
+    joint_pos: np.ndarray
+    joint_vel: np.ndarray
+    body_pos: np.ndarray          # (B, 3)
+    foot_contact: np.ndarray      # (2,) bool: FEET touching the floor
+
+
+@dataclass(frozen=True)
+class StrikeInput:
+    """The strike part of a strike policy's observation: target (world) and hit flag."""
+    target: np.ndarray
+    hit: bool
+
+
+class SkillController(Protocol):
+    name: str                     # "policy:<name>" or "clip_tracking:<clip>"
+    track: ReferenceTrack         # its reference at the control rate
+    takes_strike: bool            # its observation has the strike part
+    planted: np.ndarray           # (frames, 2) bool: FEET planted in the reference, per track frame
+
+    def index(self, frame: int) -> int: ...
+
+    def act(self, s: SkillState, frame: int, placement: Placement, strike: Optional[StrikeInput]) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class ReferenceChange:
+    """A skill (re)started: what bob_interfaces/ReferenceMotion carries."""
+    episode: int
+    step: int
+    time: float
+    skill: str
+    controller: str
+    stand_in: bool
+    clip: str
+    placement: Placement
+
+
+@dataclass
+class StepResult:
+    targets: np.ndarray
+    reference: Optional[ReferenceChange] = None
+    events: list = field(default_factory=list)      # bob_sim.tasks.Event
+    log: list = field(default_factory=list)         # lines for the node's logger
+
+
+def _local(points: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
+    """Points (..., B, 3) in the pelvis heading frame (yaw removed), origin at the pelvis."""
+    inv = yaw_quat(-heading(root_quat))
+    rel = points - root_pos[..., None, :]
+    return quat_rotate(np.broadcast_to(inv[..., None, :], rel.shape[:-1] + (4,)), rel)
+
+
+class PoseMatcher:
+    """The reference frame nearest to a pose: body positions in the heading frame,
+    plus `velocity_weight` x the root velocity in that frame."""
+
+    def __init__(self, track: ReferenceTrack, frames: Sequence[int], velocity_weight: float):
+        self.track = track
+        self.frames = np.asarray(frames, dtype=int)
+        t = track
+        f = self.frames
+        self.bodies = _local(t.body_pos[f], t.root_pos[f], t.root_quat[f])
+        self.vel = quat_rotate(yaw_quat(-heading(t.root_quat[f])), t.root_lin_vel[f])
+        self.w = velocity_weight
+
+    def distances(self, s: SkillState) -> np.ndarray:
+        bodies = _local(s.body_pos, s.root_pos, s.root_quat)
+        vel = quat_rotate(yaw_quat(-heading(s.root_quat)), s.root_lin_vel)
+        pose = np.linalg.norm(self.bodies - bodies[None], axis=2).mean(1)
+        return pose + self.w * np.linalg.norm(self.vel - vel[None], axis=1)
+
+    def nearest(self, s: SkillState) -> tuple[int, float]:
+        d = self.distances(s)
+        i = int(np.argmin(d))
+        return int(self.frames[i]), float(d[i])
+
+
+def match_window(spec: SkillSpec, track: ReferenceTrack, strike_body: Optional[int]) -> range:
+    """Frames a switch may start a skill on. A loop: any. A one-shot clip: before its
+    strike (a strike skill) or in its first half, so the motion is still to come."""
+    if spec.frames is not None:
+        return range(spec.frames[0], min(spec.frames[1], track.num_frames - 1))
+    if track.loop:
+        return range(track.num_frames)
+    if strike_body is not None:
+        return range(max(strike_frame(track, strike_body), 1))
+    return range(max(track.num_frames // 2, 1))
+
+
+# Resync: a new episode that starts Bob on the initial skill's reference (the simulator's
+# reset onto its clip) keeps that reference as it is, within these tolerances.
+ON_REFERENCE_ROOT_M = 0.05
+ON_REFERENCE_POSE_M = 0.05
+
+
+class SkillManager:
+    """The running skill, switches, strike goals and PD targets (see the module's doc)."""
+
+    def __init__(self, policy_set: PolicySet, controllers: dict, resolved: dict, control_dt: float,
+                 body_names: Sequence[str], initial: Optional[str] = None, world_strike=None):
+        self.set = policy_set
+        self.name = f"skills:{policy_set.name} (" + ", ".join(f"{k}={r.controller}" for k, r in resolved.items()) + ")"
+        self.controllers = controllers            # skill -> SkillController (available skills only)
+        self.resolved = resolved                  # skill -> Resolved
+        self.dt = control_dt
+        self.world_strike = world_strike          # bob_sim.world.StrikeConfig: checks goals as the simulator does
+        self.skills = policy_set.names
+        self.pending: list[Event] = []            # events to publish with the next state
+        if initial and initial not in controllers:
+            self.reject(f"initial skill {initial!r} is not available; skills: {sorted(controllers)}")
+            initial = None
+        initial = initial or policy_set.initial
+        if initial not in controllers:
+            initial = next(n for n in self.skills if n in controllers)
+            self.reject(f"the policy set's initial skill {policy_set.initial!r} is not available; "
+                         f"starting with {initial!r}")
+        self.initial = initial
+        self.matchers = {}
+        for name, c in controllers.items():
+            spec = policy_set.skill(name)
+            body = list(body_names).index(spec.strike) if spec.strike in body_names else None
+            self.matchers[name] = PoseMatcher(c.track, match_window(spec, c.track, body),
+                                              policy_set.switch.velocity_weight)
+        self.feet = [list(body_names).index(f) for f in FEET]
+        self.current: Optional[str] = None
+        self.wanted = initial
+        self.wanted_since = 0.0
+        self.placement = Placement()
+        self.episode, self.last_step, self.last_time = None, -1, -math.inf
+        self.goal: Optional[Goal] = None
+        self.goal_skill: Optional[str] = None
+        self.hit = False
+        self.last_target: Optional[np.ndarray] = None
+
+    # -- inputs ------------------------------------------------------------------------
+    def reject(self, why: str, goal_id: str = "") -> str:
+        self.pending.append(Event(EventType.REJECTED, why, goal_id))
+        return why
+
+    def _want(self, skill: str, now: Optional[float] = None) -> None:
+        if skill != self.wanted:
+            self.wanted = skill
+            self.wanted_since = self.last_time if now is None else now
+
+    def select(self, name: str = "", index: int = -1, one_hot: Sequence[float] = ()) -> Optional[str]:
+        """A /skill_select message; returns the reason when it is refused."""
+        try:
+            skill = parse_selection(name, index, one_hot, self.skills)
+        except SelectionError as exc:
+            return self.reject(f"skill selection: {exc}; keeping {self.wanted!r}")
+        if skill not in self.controllers:
+            return self.reject(f"skill selection: skill {skill!r} is not available "
+                                f"({'; '.join(self._why_missing(skill))}); keeping {self.wanted!r}")
+        self._want(skill)
+        return None
+
+    def _why_missing(self, skill: str) -> list[str]:
+        r = self.resolved.get(skill)
+        return list(r.notes) if r is not None else ["nothing in its `use` list loaded"]
+
+    def set_goal(self, msg_type: int, position, radius: float, limb: str, min_speed: float, timeout: float,
+                 goal_id: str) -> Optional[str]:
+        """A /task_goal message; returns the reason when the manager does not pursue it."""
+        from bob_sim.tasks import GoalError
+        try:
+            goal = Goal.checked(msg_type, position, radius, limb, min_speed, timeout, goal_id, self.world_strike)
+        except GoalError as exc:
+            # The simulator refuses it too (same rule) and says so with a REJECTED event.
+            return f"goal {goal_id!r}: {exc}"
+        if goal.type == GoalType.NONE:
+            self._end_goal()
+            return None
+        if goal.type != GoalType.STRIKE:
+            return self.reject(f"goal {goal_id!r}: no skill of policy set {self.set.name!r} pursues "
+                                f"{GoalType(goal.type).name.lower()} goals; keeping {self.wanted!r}", goal_id)
+        skill = next((s.name for s in self.set.skills if s.strike == goal.limb and s.name in self.controllers), None)
+        if skill is None:
+            limbs = sorted({s.strike for s in self.set.skills if s.strike and s.name in self.controllers})
+            return self.reject(f"goal {goal_id!r}: no available skill of policy set {self.set.name!r} strikes "
+                                f"with {goal.limb!r} (strike limbs: {limbs}); keeping {self.wanted!r}", goal_id)
+        self.goal, self.goal_skill, self.hit = goal, skill, False
+        self.last_target = goal.position.copy()
+        self._want(skill)
+        return None
+
+    def _end_goal(self) -> None:
+        was = self.goal_skill
+        self.goal, self.goal_skill = None, None
+        if self.set.return_after_strike and was is not None and self.wanted == was:
+            self._want(self.initial)
+
+    def on_event(self, event_type: int, goal_id: str, source: str = "") -> None:
+        """A /bob/events message from the simulator: hits and ends of the strike goal."""
+        if self.goal is None or goal_id != self.goal.id:
+            return
+        if event_type == EventType.HIT:
+            self.hit = True
+            self._end_goal()
+        elif event_type in (EventType.TIMEOUT, EventType.FAILED) or (
+                event_type == EventType.REJECTED and source != "bob_policy"):
+            self._end_goal()
+
+    # -- per state -----------------------------------------------------------------------
+    def frame(self, t: float) -> int:
+        return int(round(self.placement.clip_time_at(t) / self.dt))
+
+    def step(self, s: SkillState) -> StepResult:
+        result = StepResult(targets=None)
+        new_episode = (s.episode != self.episode or s.step < self.last_step or s.time < self.last_time - 1e-9)
+        if new_episode:
+            self._start_episode(s, result)
+        else:
+            self._maybe_return(s)
+            if self.wanted != self.current and self._safe(s):
+                self._switch(self.wanted, s, result)
+        self.episode, self.last_step, self.last_time = s.episode, s.step, s.time
+        c = self.controllers[self.current]
+        strike = self._strike_input(s) if c.takes_strike else None
+        result.targets = c.act(s, self.frame(s.time), self.placement, strike)
+        result.events[:0] = self.pending
+        self.pending = []
+        return result
+
+    def _maybe_return(self, s: SkillState) -> None:
+        """A one-shot clip that has played out goes back to the initial skill."""
+        track = self.controllers[self.current].track
+        if not track.loop and self.frame(s.time) >= track.num_frames - 1 and self.wanted == self.current \
+                and self.current != self.initial:
+            self._want(self.initial, s.time)
+
+    def _planted(self, s: SkillState) -> bool:
+        """A foot planted in the running reference now, and down for Bob too."""
+        c = self.controllers[self.current]
+        i = c.index(self.frame(s.time))
+        planted = c.planted[i]
+        if not planted.any():
+            return False
+        ref_z = c.track.body_pos[i, self.feet, 2]
+        bob_z = s.body_pos[self.feet, 2]
+        down = np.asarray(s.foot_contact, bool) | (np.abs(bob_z - ref_z) <= self.set.switch.foot_tolerance)
+        return bool(np.any(planted & down))
+
+    def _safe(self, s: SkillState) -> bool:
+        sw = self.set.switch
+        return (not sw.planted_foot) or s.time - self.wanted_since >= sw.max_wait - 1e-9 or self._planted(s)
+
+    def _start_episode(self, s: SkillState, result: StepResult) -> None:
+        result.log.append(f"episode {s.episode} from step {s.step} (t={s.time:.2f} s): starting on skill "
+                          f"{self.initial!r}" + (f" (was {self.current!r} in episode {self.episode})"
+                                                 if self.current is not None else ""))
+        track = self.controllers[self.initial].track
+        frame = int(round(s.time / self.dt))
+        i, _ = track.index(np.array([frame]))
+        ref_root = track.root_pos[i[0]] + track.offset(np.array([frame]))[0]
+        pose = np.linalg.norm(_local(track.body_pos[i[0]], track.root_pos[i[0]], track.root_quat[i[0]])
+                              - _local(s.body_pos, s.root_pos, s.root_quat), axis=1).mean()
+        if np.linalg.norm(ref_root - s.root_pos) < ON_REFERENCE_ROOT_M and pose < ON_REFERENCE_POSE_M:
+            # The simulator reset Bob onto this reference: keep it exactly where it is.
+            self.current = self.initial
+            self.placement = Placement(s.time, s.time)
+            self._announce(s, result)
+        else:
+            self._switch(self.initial, s, result)
+        self.wanted_since = s.time      # a switch still wanted waits from the episode's start
+
+    def _switch(self, skill: str, s: SkillState, result: StepResult) -> None:
+        c = self.controllers[skill]
+        frame, dist = self.matchers[skill].nearest(s)
+        t = c.track
+        self.placement = Placement.aligning(t.root_pos[frame], t.root_quat[frame], s.root_pos, s.root_quat,
+                                            frame * self.dt, s.time)
+        waited = s.time - self.wanted_since
+        result.log.append(f"skill {self.current!r} -> {skill!r} at t={s.time:.2f} s (after {waited:.2f} s): "
+                          f"reference frame {frame} of {t.num_frames} ({dist * 100:.1f} cm from Bob's pose)")
+        self.current = skill
+        self._announce(s, result)
+
+    def _announce(self, s: SkillState, result: StepResult) -> None:
+        r = self.resolved[self.current]
+        result.events.append(Event(EventType.SKILL_CHANGED, self.current))
+        result.reference = ReferenceChange(s.episode, s.step, s.time, self.current, r.controller, r.stand_in,
+                                           r.clip, self.placement)
+
+    def _strike_input(self, s: SkillState) -> StrikeInput:
+        """The target and hit flag a strike policy sees. With no goal for its limb it sees
+        the state after a hit (flag 1, the last target), where training's task reward is
+        already 1 and only the imitation is left to do."""
+        limb = self.set.skill(self.current).strike
+        if self.goal is not None and self.goal.limb == limb:
+            return StrikeInput(self.goal.position, self.hit)
+        if self.last_target is None:
+            fwd = quat_rotate(s.root_quat, np.array([1.0, 0.0, 0.0]))
+            self.last_target = np.array([s.root_pos[0] + 0.6 * fwd[0], s.root_pos[1] + 0.6 * fwd[1], 1.35])
+        return StrikeInput(self.last_target, True)

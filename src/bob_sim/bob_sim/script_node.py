@@ -1,0 +1,130 @@
+"""The script node: sends a script's skill selections and strike goals at their
+simulated times (bob_sim.script has the format).
+
+Watches /bob/state (simulated time, Bob's pose for `bob`-frame targets) and
+/bob/reference (the running skill's reference, for `reference`-frame targets);
+publishes /skill_select and /task_goal as a user would. An action is sent with
+the first state at or after its time, so in lock-step it lands within a control
+step of it. A target it cannot place is logged and skipped; the run goes on.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+
+from bob_description.ros_tf import stamp, stamp_to_sec
+from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, TaskGoal
+
+from . import topics
+from .placement import Placement
+from .script import Script, ScriptError, target_position
+from .strike_points import next_strike
+
+
+class ScriptNode(Node):
+    def __init__(self):
+        super().__init__("bob_script")
+        self.declare_parameter("script", "")
+        name = self.get_parameter("script").value
+        if not name:
+            raise ValueError("parameter 'script' (a script name or YAML path) is required")
+        self.script = Script.load(name)
+        self.pub_select = self.create_publisher(SkillSelect, topics.SKILL_SELECT.name, topics.qos(topics.SKILL_SELECT))
+        self.pub_goal = self.create_publisher(TaskGoal, topics.TASK_GOAL.name, topics.qos(topics.TASK_GOAL))
+        self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
+        self.create_subscription(ReferenceMotion, topics.REFERENCE.name, self.on_reference,
+                                 topics.qos(topics.REFERENCE))
+        self.reference = None             # (track, placement) of the running skill
+        self.skill = ""
+        self._tracks: dict = {}
+        self._model = None
+        self.get_logger().info(f"script {self.script.source}: {len(self.script.actions)} actions")
+
+    def on_reference(self, msg: ReferenceMotion) -> None:
+        try:
+            track = self._track(msg.clip)
+        except (ValueError, OSError) as exc:
+            self.get_logger().warning(f"reference {msg.clip!r}: {exc}")
+            return
+        self.skill = msg.skill
+        self.reference = (track, Placement(msg.clip_time, stamp_to_sec(msg.header.stamp), msg.yaw,
+                                           np.array([msg.offset.x, msg.offset.y, msg.offset.z])))
+
+    def _track(self, clip_name: str):
+        if clip_name not in self._tracks:
+            from bob_description.model import load_bob
+            from bob_retarget.clip import load_clip
+            from bob_retarget.library import resolve_clip
+
+            from .envs.reference import ReferenceTrack
+            if self._model is None:
+                self._model = load_bob()[:2]
+            model, layout = self._model
+            self._tracks[clip_name] = ReferenceTrack.build(load_clip(resolve_clip(clip_name), layout), model,
+                                                           layout, 1.0 / 30.0)
+        return self._tracks[clip_name]
+
+    def _strike(self, limb: str, now: float, lead: float):
+        if self.reference is None:
+            return None
+        track, placement = self.reference
+        layout = self._model[1]
+        if limb not in layout.body_names:
+            return None
+        return next_strike(track, placement, layout.body_names.index(limb), now, lead)
+
+    def on_state(self, msg: BobState) -> None:
+        now = stamp_to_sec(msg.header.stamp)
+        for number, action in self.script.due(now, self.skill):
+            if action.select is not None:
+                sel = SkillSelect(name=str(action.select.get("name", "")), index=int(action.select.get("index", -1)),
+                                  one_hot=[float(v) for v in action.select.get("one_hot", [])])
+                sel.header.stamp = msg.header.stamp
+                self.pub_select.publish(sel)
+            else:
+                goal = TaskGoal(type=TaskGoal.NONE, id="clear")
+                if action.strike is not None:
+                    s = action.strike
+                    q = msg.root_pose.orientation
+                    try:
+                        pos = target_position(s, now, (msg.root_pose.position.x, msg.root_pose.position.y,
+                                                       msg.root_pose.position.z), (q.w, q.x, q.y, q.z), self._strike)
+                    except ScriptError as exc:
+                        self.get_logger().warning(f"t={now:.2f} s: skipped: {exc}")
+                        self.script.mark_sent(number)
+                        continue
+                    if pos is None:
+                        continue        # a reference target waits for its strike to come near
+                    goal = TaskGoal(id=s.id, type=TaskGoal.STRIKE, radius=s.radius, limb=s.limb,
+                                    min_speed=s.min_speed, timeout=s.timeout)
+                    goal.position.x, goal.position.y, goal.position.z = (float(v) for v in pos)
+                goal.header.stamp = stamp(now)
+                goal.header.frame_id = "world"
+                self.pub_goal.publish(goal)
+            self.script.mark_sent(number)
+            self.get_logger().info(f"t={now:.2f} s: {action.describe()}")
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = ScriptNode()
+    except ValueError as exc:        # a bad parameter or script (ScriptError): say so, exit non-zero
+        print(f"bob_script: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""Where and when a placed reference motion strikes. ROS-free.
+
+The strike frame is the training task's (bob_sim.envs.strike): the frame of the
+cycle where the striking limb moves fastest. Knowing it, the skill manager can
+start a one-shot strike skill before its strike, and a script can put a target
+where the reference's limb will pass (what a clip-tracking stand-in can hit).
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from .envs.reference import ReferenceTrack
+from .placement import Placement
+
+
+def strike_frame(track: ReferenceTrack, body: int) -> int:
+    """The frame of the cycle where body `body` (canonical index) moves fastest."""
+    speed = np.linalg.norm(np.diff(track.body_pos[:, body], axis=0), axis=1)
+    return int(np.argmax(speed[:track.num_frames]))
+
+
+def next_strike(track: ReferenceTrack, placement: Placement, body: int, now: float,
+                lead: float = 0.0) -> Optional[tuple[float, np.ndarray]]:
+    """(simulation time, world position) of the limb at the reference's next strike at
+    least `lead` s after `now`; None when a one-shot clip has no strike left."""
+    k = strike_frame(track, body)
+    frame = int(np.ceil((placement.clip_time_at(now + lead) - 1e-9) / track.dt))
+    if track.loop:
+        n = track.num_frames
+        cycle = max(int(np.ceil((frame - k) / n)), 0)
+        absolute = k + cycle * n
+    else:
+        if frame > k:
+            return None
+        absolute, cycle = k, 0
+    local = track.body_pos[k, body] + cycle * track.cycle_offset
+    when = placement.start + (absolute * track.dt - placement.clip_time)
+    return when, placement.point_to_world(local)

@@ -1,0 +1,12 @@
+"""The strike app: `ros2 launch bob_sim app_strike.launch.py rviz:=true mode:=realtime`.
+
+Skills switch on /skill_select, strike goals come on /task_goal; `script:=strike_demo`
+sends a scripted run. The app is defined once in bob_sim.apps; `./bob launch strike`
+runs the same definition where `launch` is not installed.
+"""
+from bob_sim.apps import APPS
+from bob_sim.launch_support import launch_description
+
+
+def generate_launch_description():
+    return launch_description(APPS["strike"])
