@@ -3,7 +3,7 @@ name: sideflip
 env:
   clip: deepmimic/sideflip
   num_envs: 128
-  action_scale: 0.2         # rad per unit action: with init_std 1 the exploration noise is 0.2 rad
+  action_scale: 0.2         # rad per unit action, around the reference pose
   episode_start_s: 0.5
   episode_end_s: 20.0
   episode_anneal_samples: 5.0e6
@@ -17,7 +17,7 @@ ppo:
   desired_kl: 0.01
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]
-  init_std: 1.0             # in action units; a small std makes PPO's KL schedule shrink the step to nothing
+  init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
   max_samples: 60.0e6
   max_wall_s: 14400
