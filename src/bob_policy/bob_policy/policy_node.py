@@ -16,6 +16,7 @@ it exits (what `./bob bench app` reads).
 """
 from __future__ import annotations
 
+import gc
 import json
 import sys
 import time
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from bob_description.ros_tf import stamp, vector
@@ -34,7 +36,6 @@ from bob_sim.ros_convert import event_msg
 from bob_sim.timing import summary
 
 from .controllers import ClipTracking, LearnedImitation, Observation
-from .library import resolve_policy
 
 CONTROL_DT = 1.0 / 30.0
 SOURCE = "bob_policy"
@@ -64,6 +65,7 @@ class PolicyNode(Node):
                 raise ValueError(f"clip {clip_name!r}: {exc}") from None
             self.controller = ClipTracking(clip, self.dt)
         elif kind == "policy":
+            from .library import resolve_policy     # imports torch: only when a policy runs
             self.controller = LearnedImitation(resolve_policy(self.get_parameter("policy").value), self.dt)
         elif kind == "skills":
             self._start_skills()
@@ -71,6 +73,7 @@ class PolicyNode(Node):
             raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy, skills")
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
+        self.cpu_times: list[float] = []
         self.parse_times: list[float] = []
         self.last_time = 0.0
         self._feet = None
@@ -140,7 +143,7 @@ class PolicyNode(Node):
 
     # -- every state -----------------------------------------------------------------------
     def on_state(self, msg: BobState) -> None:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         try:
             if self.manager is not None:
                 s = self.skill_state(msg)
@@ -164,6 +167,8 @@ class PolicyNode(Node):
         cmd.header.stamp = msg.header.stamp
         self.pub.publish(cmd)
         self.latencies.append(time.perf_counter() - start)
+        # The node's own work, without the time it waited for a core (other processes).
+        self.cpu_times.append(time.thread_time() - cpu)
 
     def skill_state(self, msg: BobState):
         from .skills import FEET, SkillState
@@ -180,6 +185,7 @@ class PolicyNode(Node):
     def statistics(self) -> dict:
         return {"controller": self.controller.name, "commands": len(self.latencies),
                 "latency_ms": summary(np.array(self.latencies) * 1e3),
+                "cpu_ms": summary(np.array(self.cpu_times) * 1e3),
                 "parse_ms": summary(np.array(self.parse_times) * 1e3)}
 
 
@@ -205,10 +211,14 @@ def main(args=None) -> int:
         print(f"bob_policy: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    # Everything loaded so far lives to the end: out of the collector's way, so a full
+    # collection (torch brings a few hundred thousand objects) does not stall a step.
+    gc.collect()
+    gc.freeze()
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
     finally:
         if node.latencies:
             stats = node.statistics()

@@ -13,6 +13,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from . import topics
@@ -66,8 +67,8 @@ def main(args=None) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
     finally:
         node.close()
         node.destroy_node()

@@ -26,6 +26,7 @@ from typing import Optional
 
 import numpy as np
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -41,10 +42,10 @@ from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 
 from . import topics
-from bob_description.ros_tf import point, quaternion, stamp, stamp_to_sec, tf_tree
+from bob_description.ros_tf import TfTree, point, quaternion, stamp, stamp_to_sec
 
 from .placement import Placement
-from .ros_convert import event_msg, state_msg
+from .ros_convert import StateMessages, event_msg
 from .simulator import BobSimulator, CommandError
 from .tasks import Event, EventType, Goal, GoalError, GoalType
 from .world import WorldConfig
@@ -91,6 +92,10 @@ class SimNode(Node):
         self.joint_names = list(self.sim.layout.joint_names)
         self.body_names = list(self.sim.layout.body_names)
         self._index = {n: i for i, n in enumerate(self.joint_names)}
+        # Messages refilled every step (building them anew cost more than the physics).
+        self.tf_bob = TfTree(self.kin, self.joint_names)
+        self.tf_reference = TfTree(self.kin, self.joint_names, topics.REFERENCE_PREFIX)
+        self.state_messages = StateMessages(self.joint_names, self.body_names)
         self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
         self.goal_marker: Optional[Goal] = None
         self.hit_marker: Optional[tuple[tuple, float]] = None
@@ -120,14 +125,14 @@ class SimNode(Node):
         if self.mode == "realtime":
             period = self.sim.control_dt / max(float(p("realtime_factor")), 1e-3)
             self.create_timer(period, self.on_realtime_tick)
-        else:
-            self.create_timer(0.05, self.on_lockstep_watchdog)
+        # Both modes wait for their subscribers before the first step (a real-time run
+        # must not be half over before its controller has come up); lock-step also
+        # re-sends its last state while no command comes.
+        self.create_timer(0.05, self.on_lockstep_watchdog)
         self.get_logger().info(
             f"Bob simulated in {self.mode} mode at {1 / self.sim.control_dt:.0f} Hz "
             f"({self.sim.substeps} x {self.sim.model.opt.timestep * 1e3:.2f} ms), root {self.sim.root_mode}, "
             f"reference clip {clip.name if clip else 'none'}")
-        if self.mode == "realtime":
-            self.publish_all()
 
     # -- input -------------------------------------------------------------------
     def _load_clip(self, name: str):
@@ -237,7 +242,7 @@ class SimNode(Node):
             self.get_logger().info(f"reached duration {self.duration:g} s after {self.sim.step_count} steps")
 
     def on_realtime_tick(self) -> None:
-        if not self.done:
+        if self._started and not self.done:
             self.advance()
 
     def on_lockstep_watchdog(self) -> None:
@@ -259,7 +264,8 @@ class SimNode(Node):
             self._started = True
             self.publish_all()
             return
-        if now - self._last_publish_wall > float(self.get_parameter("lockstep_resend").value):
+        if self.mode == "lockstep" and now - self._last_publish_wall > float(
+                self.get_parameter("lockstep_resend").value):
             self.publish_state()
 
     # -- output ------------------------------------------------------------------------
@@ -274,11 +280,10 @@ class SimNode(Node):
                         effort=self.sim.data.actuator_force[self.sim.layout.actuator_idx].tolist())
         js.header.stamp = t
         self.pub_joints.publish(js)
-        tfs = tf_tree(self.kin, s.root_pos, s.root_quat, self.joint_names, s.joint_pos, t)
+        tfs = list(self.tf_bob.edges(s.root_pos, s.root_quat, s.joint_pos, t))
         ref = self.sim.reference_pose() if self.publish_reference else None
         if ref is not None:
-            tfs += tf_tree(self.kin, ref.root_pos, ref.root_quat, self.joint_names, ref.joint_pos, t,
-                           topics.REFERENCE_PREFIX)
+            tfs += self.tf_reference.edges(ref.root_pos, ref.root_quat, ref.joint_pos, t)
             rjs = JointState(name=self.joint_names, position=ref.joint_pos.tolist(),
                              velocity=ref.joint_vel.tolist())
             rjs.header.stamp = t
@@ -289,7 +294,7 @@ class SimNode(Node):
 
     def publish_state(self, s=None) -> None:
         s = s or self.sim.state()
-        self.pub_state.publish(state_msg(s, self.joint_names, self.body_names))
+        self.pub_state.publish(self.state_messages.fill(s))
         self._last_publish_wall = time.monotonic()
 
     def publish_markers(self) -> None:
@@ -342,8 +347,8 @@ def main(args=None) -> int:
         end = time.monotonic() + 0.5
         while rclpy.ok() and time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
