@@ -9,12 +9,13 @@ import importlib
 import sys
 
 VERBS = {
-    "demo": ("bob_sim.demo", "run the playback app headless: bag, report, video"),
+    "demo": ("bob_sim.demo", "run the strike app headless, scripted (or --app playback): bag, report, video"),
     "launch": ("bob_sim.runner", "run an app's nodes (what `ros2 launch bob_sim app_<APP>.launch.py` runs)"),
     "view": ("bob_sim.bag_view", "draw a bag as RViz would (video and pictures)"),
     "eval-bag": ("bob_sim.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
     "bag-info": ("bob_sim.bag_cli", "topics, types, counts and duration of a bag"),
-    "bench": (None, "benchmarks: `bench sim` (physics, node lock-step rate), `bench retarget`, `bench train`"),
+    "bench": (None, "benchmarks: `bench sim` (physics, node lock-step rate), `bench app` (the strike app's loop), "
+                    "`bench retarget`, `bench train`"),
     "train": ("bob_policy.training", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),
     "eval": ("bob_policy.evaluation", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
     "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
@@ -24,7 +25,8 @@ VERBS = {
 
 
 # `./bob bench TARGET`: each benchmark lives with the code it measures.
-BENCHES = {"sim": "bob_sim.bench", "retarget": "bob_retarget.bench", "train": "bob_policy.bench"}
+BENCHES = {"sim": "bob_sim.bench", "app": "bob_sim.bench_app", "retarget": "bob_retarget.bench",
+           "train": "bob_policy.bench"}
 
 
 def usage() -> str:

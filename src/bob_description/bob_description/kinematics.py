@@ -92,6 +92,11 @@ class UrdfKinematics:
                 stack.append(j.child)
         self.movable = [j.name for j in self.joints if j.type in ("revolute", "continuous", "prismatic")]
 
+    @property
+    def ordered_joints(self) -> list[UrdfJoint]:
+        """Every joint, each parent link's before its children's."""
+        return list(self._ordered)
+
     def link_poses(self, root_pose: np.ndarray, positions: dict[str, float]) -> dict[str, np.ndarray]:
         """4x4 world poses of every link; `root_pose` is the root link's 4x4 pose."""
         poses = {self.root: root_pose}

@@ -77,12 +77,62 @@ def transform(parent: str, child: str, t, mat: np.ndarray, prefix: str = "") -> 
     return msg
 
 
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a.T
+    w2, x2, y2, z2 = b.T
+    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=1)
+
+
+class TfTree:
+    """Bob's TF edges (world -> root link, then each URDF joint) for one joint order,
+    made for a node that publishes them every control step: all hinge rotations in one
+    vectorized pass, and the same TransformStamped messages refilled each call (a fresh
+    one costs about 17 us in rclpy, 31 of them per Bob; rclpy serializes a message when
+    it is published, so refilling it for the next step is safe). The list returned is
+    the builder's own: publish it before the next call."""
+
+    def __init__(self, kin: UrdfKinematics, joint_names, prefix: str = ""):
+        joints = kin.ordered_joints
+        index = {n: i for i, n in enumerate(joint_names)}
+        self.index = np.array([index.get(j.name, -1) for j in joints])
+        self.revolute = np.array([j.type in ("revolute", "continuous") for j in joints], dtype=float)
+        self.prismatic = np.array([j.type == "prismatic" for j in joints])
+        self.axis = np.array([j.axis for j in joints])
+        self.origin_t = np.array([j.origin[:3, 3] for j in joints])
+        self.origin_r = np.array([j.origin[:3, :3] for j in joints])
+        self.origin_q = np.array([matrix_to_quat_wxyz(j.origin[:3, :3]) for j in joints])
+        self.messages = [self._edge("world", kin.root, prefix)] + [self._edge(j.parent, j.child, prefix)
+                                                                  for j in joints]
+
+    @staticmethod
+    def _edge(parent: str, child: str, prefix: str) -> TransformStamped:
+        msg = TransformStamped()
+        msg.header.frame_id = parent if parent == "world" else prefix + parent
+        msg.child_frame_id = prefix + child
+        return msg
+
+    def edges(self, root_pos, root_quat, joint_pos, t) -> list:
+        pos = np.asarray(joint_pos, dtype=float)
+        q = np.where(self.index >= 0, pos[np.maximum(self.index, 0)], 0.0)
+        half = 0.5 * q * self.revolute
+        motion = np.concatenate([np.cos(half)[:, None], self.axis * np.sin(half)[:, None]], axis=1)
+        rot = _quat_mul(self.origin_q, motion)
+        trans = self.origin_t.copy()
+        if self.prismatic.any():
+            m = self.prismatic
+            trans[m] += np.einsum("eij,ej->ei", self.origin_r[m], self.axis[m] * q[m, None])
+        rq = np.asarray(root_quat, dtype=float)
+        rows = [(tuple(float(v) for v in root_pos), tuple((rq / np.linalg.norm(rq)).tolist()))]
+        rows += list(zip(map(tuple, trans.tolist()), map(tuple, rot.tolist())))
+        for msg, ((x, y, z), (qw, qx, qy, qz)) in zip(self.messages, rows):
+            msg.header.stamp = t
+            tr, r = msg.transform.translation, msg.transform.rotation
+            tr.x, tr.y, tr.z = x, y, z
+            r.w, r.x, r.y, r.z = qw, qx, qy, qz
+        return self.messages
+
+
 def tf_tree(kin: UrdfKinematics, root_pos, root_quat, joint_names, joint_pos, t, prefix: str = "") -> list:
-    """Every edge of Bob's TF tree: world -> root link, then each URDF joint."""
-    root = np.eye(4)
-    root[:3, 3] = root_pos
-    root[:3, :3] = quat_to_matrix(root_quat)
-    out = [transform("world", kin.root, t, root, prefix)]
-    out += [transform(parent, child, t, mat, prefix)
-            for parent, child, mat in kin.joint_transforms(dict(zip(joint_names, joint_pos)))]
-    return out
+    """Every edge of Bob's TF tree: world -> root link, then each URDF joint (fresh messages)."""
+    return TfTree(kin, joint_names, prefix).edges(root_pos, root_quat, joint_pos, t)

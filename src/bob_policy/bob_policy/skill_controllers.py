@@ -4,10 +4,12 @@ Both follow a `ReferenceTrack` (the clip at the control rate, as in training)
 whose frame and world placement the skill manager chooses:
 - `TrackingSkill`: the reference's next frame as PD targets (clip tracking, the
   stand-in while a skill's policy is not trained);
-- `PolicySkill`: a trained imitation policy, strike policies included. Bob's
-  state is mapped into the clip's own frame (the placement's inverse), so the
-  observation is exactly the training environment's
-  (bob_sim.envs.observations); a policy trained with a strike config also gets
+- `PolicySkill`: a trained imitation policy, strike policies included. Its
+  reference track is placed in the world where the skill started (once per
+  switch), so the training environment's own observation code
+  (bob_sim.envs.observations) sees Bob and the reference as in training: the
+  observation is heading-invariant, and a placement is a turn about Z and a
+  shift; a policy trained with a strike config also gets
   the 4 numbers of bob_sim.envs.strike.StrikeTask.observe (target in the pelvis
   heading frame, hit flag) from the current goal. The PD targets are the
   training environment's: the reference's next frame plus the scaled action,
@@ -85,26 +87,24 @@ class PolicySkill(ReferenceSkill):
         self.scale = self.policy.action_scale
         self.lo, self.hi = layout.joint_range.T
         self.name = f"policy:{meta.get('name', folder)}"
-        self._cache: tuple = (None, None)
+        self._layout = layout
+        self._placed: tuple = (None, self.obs)
 
-    def _inverse(self, placement: Placement) -> Placement:
-        if self._cache[0] is not placement:
-            self._cache = (placement, placement.inverse())
-        return self._cache[1]
+    def _builder(self, placement: Placement) -> ObservationBuilder:
+        """The observation builder on the track as placed: rebuilt once per placement,
+        so a step costs no more than in training (no per-step transforms)."""
+        if self._placed[0] is not placement:
+            track = self.track if placement.unmoved else placement.track_to_world(self.track)
+            self._placed = (placement, ObservationBuilder(self._layout, None, track))
+        return self._placed[1]
 
     def observe(self, s: SkillState, frame: int, placement: Placement,
                 strike: Optional[StrikeInput]) -> np.ndarray:
-        """The observation the policy acts on: Bob's state taken into the clip's frame."""
-        inv = self._inverse(placement)
+        """The observation the policy acts on."""
         self._frame[0] = frame
-        if inv.unmoved:
-            root_pos, root_quat, lin, ang, body = s.root_pos, s.root_quat, s.root_lin_vel, s.root_ang_vel, s.body_pos
-        else:
-            root_pos, root_quat = inv.point_to_world(s.root_pos), inv.quat_to_world(s.root_quat)
-            lin, ang = inv.vector_to_world(s.root_lin_vel), inv.vector_to_world(s.root_ang_vel)
-            body = inv.point_to_world(s.body_pos)
-        obs = self.obs.from_state(root_pos[None], root_quat[None], lin[None], ang[None], s.joint_pos[None],
-                                  s.joint_vel[None], body[None], self._frame)[0]
+        obs = self._builder(placement).from_state(
+            s.root_pos[None], s.root_quat[None], s.root_lin_vel[None], s.root_ang_vel[None], s.joint_pos[None],
+            s.joint_vel[None], s.body_pos[None], self._frame)[0]
         if not self.takes_strike:
             return obs
         if strike is None:

@@ -22,7 +22,8 @@ phase-matched, rather than blending PD targets:
     current pose (body positions in the pelvis heading frame, plus the root
     velocity), and places that reference on Bob: same heading, same spot
     (`Placement.aligning`; the original work's multi-skill switch also syncs the
-    reference's root and heading to the character).
+    reference's root and heading to the character). A skill on the same clip
+    as the running one (say walk and a walking kick) keeps the reference as it is.
 A learned imitation policy was trained from reference state initialisation:
 started on a reference frame, in that frame's pose. Matched this way, the new
 policy's first observation is close to a state it has been trained on. A blend
@@ -500,13 +501,28 @@ class SkillManager:
             self._switch(self.initial, s, result)
         self.wanted_since = s.time      # a switch still wanted waits from the episode's start
 
+    def _same_reference(self, a: Optional[str], b: str) -> bool:
+        if a is None:
+            return False
+        ta, tb = self.controllers[a].track, self.controllers[b].track
+        return ta.joint_pos.shape == tb.joint_pos.shape and np.array_equal(ta.joint_pos, tb.joint_pos) \
+            and np.array_equal(ta.root_pos, tb.root_pos)
+
     def _switch(self, skill: str, s: SkillState, result: StepResult) -> None:
         c = self.controllers[skill]
-        frame, dist = self.matchers[skill].nearest(s)
         t = c.track
+        waited = s.time - self.wanted_since
+        if self._same_reference(self.current, skill):
+            # Two skills on one clip (an imitation policy and a strike policy trained on it):
+            # the reference goes on where it is; there is nothing to match.
+            result.log.append(f"skill {self.current!r} -> {skill!r} at t={s.time:.2f} s (after {waited:.2f} s): "
+                              f"same reference clip, kept at frame {self.frame(s.time)}")
+            self.current = skill
+            self._announce(s, result)
+            return
+        frame, dist = self.matchers[skill].nearest(s)
         self.placement = Placement.aligning(t.root_pos[frame], t.root_quat[frame], s.root_pos, s.root_quat,
                                             frame * self.dt, s.time)
-        waited = s.time - self.wanted_since
         result.log.append(f"skill {self.current!r} -> {skill!r} at t={s.time:.2f} s (after {waited:.2f} s): "
                           f"reference frame {frame} of {t.num_frames} ({dist * 100:.1f} cm from Bob's pose)")
         self.current = skill

@@ -69,41 +69,67 @@ def bench_core(seconds: float) -> dict:
     return {"core_control_steps_per_s": steps / (time.perf_counter() - start)}
 
 
-def bench_node(sim_seconds: float) -> dict:
-    import rclpy
-    from bob_interfaces.msg import BobState
+class StateWatcher:
+    """An rclpy node in this process that notes when each /bob/state (and, if asked,
+    each /bob/command) arrives, spun on a thread while an app runs."""
 
-    from . import topics
+    def __init__(self, commands: bool = False):
+        import rclpy
+        from bob_interfaces.msg import BobState, JointCommand
+
+        from . import topics
+
+        self.states: list[tuple[int, float, float]] = []     # (step, wall s, simulated s)
+        self.commands: list[tuple[int, float]] = []           # (step, wall s)
+        rclpy.init()
+        self.node = rclpy.create_node("bob_bench")
+        self.node.create_subscription(
+            BobState, topics.STATE.name,
+            lambda m: self.states.append((m.step, time.perf_counter(),
+                                          m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
+            topics.qos(topics.STATE))
+        if commands:
+            self.node.create_subscription(JointCommand, topics.COMMAND.name,
+                                          lambda m: self.commands.append((m.step, time.perf_counter())),
+                                          topics.qos(topics.COMMAND))
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+
+    def _spin(self) -> None:
+        import rclpy
+        while not self._stop.is_set():
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+
+    def __enter__(self) -> "StateWatcher":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import rclpy
+        self._stop.set()
+        self._thread.join()
+        self.node.destroy_node()
+        rclpy.shutdown()
+
+    def lockstep_rate(self, warmup_steps: int = 30) -> dict:
+        """Steps per wall second and simulated seconds per wall second after a warm-up."""
+        warm = [a for a in self.states if a[0] >= warmup_steps]
+        if len(warm) < 30:
+            raise RuntimeError(f"too few states after the warm-up ({len(warm)} of {len(self.states)})")
+        wall = warm[-1][1] - warm[0][1]
+        return {"node_lockstep_steps_per_s": (len(warm) - 1) / wall,
+                "node_lockstep_realtime_factor": (warm[-1][2] - warm[0][2]) / wall,
+                "node_states_received": len(self.states)}
+
+
+def bench_node(sim_seconds: float) -> dict:
     from .runner import run_app
 
-    arrivals: list[tuple[int, float, float]] = []
-    rclpy.init()
-    node = rclpy.create_node("bob_bench")
-    node.create_subscription(BobState, topics.STATE.name,
-                             lambda m: arrivals.append((m.step, time.perf_counter(),
-                                                        m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
-                             topics.qos(topics.STATE))
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            rclpy.spin_once(node, timeout_sec=0.05)
-
-    spinner = threading.Thread(target=spin, daemon=True)
-    spinner.start()
-    with open(os.devnull, "w") as quiet:
+    with StateWatcher() as watch, open(os.devnull, "w") as quiet:
         status = run_app("playback", {"duration": str(sim_seconds), "mode": "lockstep"}, log=quiet)
-    stop.set()
-    spinner.join()
-    node.destroy_node()
-    rclpy.shutdown()
-    if status != 0 or len(arrivals) < 60:
-        raise RuntimeError(f"node benchmark failed (exit {status}, {len(arrivals)} states)")
-    warm = [a for a in arrivals if a[0] >= 30]
-    wall = warm[-1][1] - warm[0][1]
-    sim = warm[-1][2] - warm[0][2]
-    return {"node_lockstep_steps_per_s": (len(warm) - 1) / wall, "node_lockstep_realtime_factor": sim / wall,
-            "node_states_received": len(arrivals)}
+    if status != 0:
+        raise RuntimeError(f"node benchmark failed (exit {status}, {len(watch.states)} states)")
+    return watch.lockstep_rate()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,12 @@
-"""`./bob demo`: the playback app headless, recorded, evaluated and drawn.
+"""`./bob demo`: an app headless, recorded, evaluated and drawn.
 
-Runs the graph in lock-step for a few simulated seconds, records a rosbag2 bag,
-evaluates it (tracking error, events) and renders what RViz would show from the
-bag, then prints where everything went.
+By default the strike app with the scripted demo (config/scripts/strike_demo.yaml):
+about 30 simulated seconds of skill switches (by name, index, one-hot and by a
+strike goal) and strike targets. `--app playback` runs the playback app instead
+(Bob tracking a clip, root held). Either runs in lock-step, records a rosbag2
+bag, evaluates it (tracking error, events; for the strike app the skill
+timeline and the strikes) and renders what RViz would show from the bag, then
+prints where everything went.
 """
 from __future__ import annotations
 
@@ -18,24 +22,37 @@ from .runner import LaunchError, run_app
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bob demo", description=__doc__)
+    parser = argparse.ArgumentParser(prog="bob demo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--app", default="strike", choices=["strike", "playback"])
     parser.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
-    parser.add_argument("--duration", type=float, default=6.0, help="simulated seconds")
-    parser.add_argument("--clip", default="walk")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated seconds (default: 30 for strike, 6 for playback)")
+    parser.add_argument("--clip", default="walk", help="playback: the clip")
+    parser.add_argument("--script", default="strike_demo", help="strike: the script (name or YAML path)")
+    parser.add_argument("--policy-set", default="strike", help="strike: the policy set (name or YAML path)")
     parser.add_argument("--mode", default="lockstep", choices=["lockstep", "realtime"])
+    parser.add_argument("--fps", type=float, default=None, help="video frames/s (default: 15 strike, 30 playback)")
     args = parser.parse_args(argv)
+    strike = args.app == "strike"
+    duration = args.duration if args.duration is not None else (30.0 if strike else 6.0)
+    fps = args.fps or (15.0 if strike else 30.0)
     out = args.out or Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S")
     if out.exists():
         print(f"bob demo: {out} exists; choose another --out", file=sys.stderr)
         return 2
     bag = out / "bag"
-    print(f"[demo] running app 'playback' ({args.clip}, {args.mode}) for {args.duration:g} simulated s ...",
-          flush=True)
+    if strike:
+        app_args = {"script": args.script, "policy_set": args.policy_set}
+        what = f"script {args.script}, policy set {args.policy_set}"
+    else:
+        app_args = {"clip": args.clip}
+        what = args.clip
+    print(f"[demo] running app '{args.app}' ({what}, {args.mode}) for {duration:g} simulated s ...", flush=True)
     started = time.monotonic()
     try:
-        status = run_app("playback", {"clip": args.clip, "mode": args.mode, "duration": str(args.duration),
-                                      "record": str(bag)})
-    except LaunchError as exc:
+        status = run_app(args.app, {**app_args, "mode": args.mode, "duration": str(duration), "record": str(bag)})
+    except (LaunchError, ValueError) as exc:
         print(f"bob demo: {exc}", file=sys.stderr)
         return 2
     wall = time.monotonic() - started
@@ -46,10 +63,18 @@ def main(argv: list[str] | None = None) -> int:
     report = evaluate_bag(bag)
     paths = write_report(report, out)
     print("[demo] drawing the bag as RViz would ...", flush=True)
-    paths.update(render_bag(bag, out / "view", width=480, height=360))
-    print(json.dumps({"steps": report.steps, "sim_seconds": round(report.sim_seconds, 3),
-                      "app_wall_seconds": round(wall, 2), "tracking_error_cm": report.tracking_error_cm,
-                      "events": report.events}, indent=2))
+    paths.update(render_bag(bag, out / "view", fps=fps, width=480, height=360))
+    summary = {"steps": report.steps, "sim_seconds": round(report.sim_seconds, 3),
+               "app_wall_seconds": round(wall, 2), "tracking_error_cm": report.tracking_error_cm,
+               "events": report.events, "falls": report.falls}
+    if report.strike:
+        summary["strike"] = {k: v for k, v in report.strike.items() if k != "list"}
+    if report.skills:
+        summary["skills"] = [f"{s['start']:.2f}-{s['end']:.2f} s {s['skill']} ({s['controller']})"
+                             for s in report.skills["timeline"]]
+    print(json.dumps(summary, indent=2))
+    for note in report.notes:
+        print(f"note    {note}")
     print(f"bag     {bag}")
     for kind, path in paths.items():
         print(f"{kind:7s} {path}")

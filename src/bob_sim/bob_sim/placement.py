@@ -10,7 +10,7 @@ and travels as bob_interfaces/ReferenceMotion.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,6 +47,17 @@ class Placement:
     def quat_to_world(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         return quat_mul(self._q(q.shape[:-1]), q)
+
+    def track_to_world(self, track):
+        """A ReferenceTrack (bob_sim.envs.reference) with its root path, bodies and cycle
+        offset in the world. Its frames are the same; only where they lie changes."""
+        return replace(track, root_pos=self.point_to_world(track.root_pos),
+                       root_quat=self.quat_to_world(track.root_quat),
+                       root_lin_vel=self.vector_to_world(track.root_lin_vel),
+                       root_ang_vel=self.vector_to_world(track.root_ang_vel),
+                       body_pos=self.point_to_world(track.body_pos), com=self.point_to_world(track.com),
+                       com_vel=self.vector_to_world(track.com_vel),
+                       cycle_offset=self.vector_to_world(track.cycle_offset))
 
     # -- world -> clip frame --------------------------------------------------------
     def inverse(self) -> "Placement":

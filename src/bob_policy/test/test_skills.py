@@ -1,0 +1,253 @@
+"""Skills at run time, ROS-free: policy sets, selections, the skill manager driving the
+simulator core, and the strike policy's observation against the training env's."""
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from bob_policy.skill_controllers import PolicySkill, load_skills
+from bob_policy.skills import (PolicySet, PolicySetError, SelectionError, SkillManager, SkillSpec, SkillState,
+                               StrikeInput, load_policy_set, parse_selection, resolve_skill)
+from bob_retarget.clip import load_clip
+from bob_retarget.library import resolve_clip
+from bob_sim.envs.rotations import heading
+from bob_sim.placement import Placement
+from bob_sim.simulator import BobSimulator
+from bob_sim.strike_points import next_strike
+from bob_sim.tasks import EventType, GoalType
+
+DT = 1.0 / 30.0
+
+# Clip-tracking only, so the tests do not depend on which policies are trained yet.
+STAND_INS = {
+    "name": "stand_ins", "initial": "walk",
+    "skills": [
+        {"name": "walk", "use": ["no_such_walk_policy", "clip_tracking:deepmimic/walk"]},
+        {"name": "spinkick", "use": ["clip_tracking:deepmimic/spinkick"], "strike": "right_foot"},
+        {"name": "step", "use": ["clip_tracking:deepmimic/walk"], "strike": "left_foot"},
+    ]}
+
+
+def test_the_shipped_policy_set_loads():
+    pset = load_policy_set("strike")
+    assert pset.names[:2] == ["walk", "spinkick"] and pset.initial == "walk"
+    assert pset.skill("spinkick").strike == "right_foot" and pset.skill("punch").frames == (0, 16)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"skills": []}, "no skills"),
+    ({"initial": "fly"}, "initial skill 'fly'"),
+    ({"colour": "red"}, "unknown keys"),
+    ({"skills": [{"name": "a", "use": ["x"]}, {"name": "a", "use": ["y"]}]}, "repeat"),
+    ({"skills": [{"name": "a"}]}, "needs a name and a `use` list"),
+    ({"switch": {"max_wiat": 1}}, "switch: unknown keys"),
+])
+def test_a_bad_policy_set_says_why(change, message):
+    with pytest.raises(PolicySetError, match=message):
+        PolicySet.from_dict({**STAND_INS, **change})
+
+
+def test_a_missing_policy_falls_back_to_its_stand_in():
+    r = resolve_skill(SkillSpec("walk", ("no_such_walk_policy", "clip_tracking:deepmimic/walk")))
+    assert r.kind == "clip_tracking" and r.stand_in and r.clip == "deepmimic/walk"
+    assert "no_such_walk_policy" in r.notes[0]
+    with pytest.raises(PolicySetError, match="no_such_clip"):
+        resolve_skill(SkillSpec("x", ("no_such_policy", "clip_tracking:no_such_clip")))
+
+
+@pytest.mark.parametrize("name, index, one_hot, expected", [
+    ("spinkick", -1, [], "spinkick"), ("", 2, [], "step"), ("", -1, [0, 1.0, 0], "spinkick")])
+def test_a_selection_names_one_skill(name, index, one_hot, expected):
+    assert parse_selection(name, index, one_hot, ["walk", "spinkick", "step"]) == expected
+
+
+@pytest.mark.parametrize("name, index, one_hot, message", [
+    ("", -1, [], "exactly one"), ("walk", 1, [], "exactly one"), ("fly", -1, [], "unknown skill"),
+    ("", 3, [], "out of range"), ("", -2, [], "out of range"), ("", -1, [1, 0], "2 entries"),
+    ("", -1, [1, 1, 0], "not one-hot"), ("", -1, [0.5, 0, 0], "not one-hot"),
+    ("", -1, [math.nan, 1, 0], "not one-hot")])
+def test_a_bad_selection_is_refused_with_the_reason(name, index, one_hot, message):
+    with pytest.raises(SelectionError, match=message):
+        parse_selection(name, index, one_hot, ["walk", "spinkick", "step"])
+
+
+# -- the manager driving the simulator core -----------------------------------------------
+class Loop:
+    """The policy node and the simulator in one process: what the nodes do over topics."""
+
+    def __init__(self, pset: PolicySet):
+        self.controllers, self.resolved, self.problems = load_skills(pset, DT, log=lambda _: None)
+        self.clips = {}
+        self.sim = BobSimulator(root_mode="reference", reference=self.clip(self.resolved[pset.initial].clip))
+        self.sim.reset("clip")
+        self.manager = SkillManager(pset, self.controllers, self.resolved, DT, self.sim.layout.body_names,
+                                    world_strike=self.sim.config.strike)
+        self.feet = [self.sim.layout.body_names.index(f) for f in ("right_foot", "left_foot")]
+        self.events, self.references, self.log = [], [], []
+
+    def clip(self, name):
+        return self.clips.setdefault(name, load_clip(resolve_clip(name)))
+
+    def state(self) -> SkillState:
+        s = self.sim.state()
+        return SkillState(s.episode, s.step, s.time, s.root_pos, s.root_quat, s.root_lin_vel, s.root_ang_vel,
+                          s.joint_pos, s.joint_vel, s.body_pos, s.body_contact[self.feet])
+
+    def goal(self, limb, position, goal_id="g1", min_speed=0.0, timeout=0.0):
+        why = self.manager.set_goal(GoalType.STRIKE, position, 0.2, limb, min_speed, timeout, goal_id)
+        if self.manager.goal is not None and self.manager.goal.id == goal_id:
+            self.sim.set_goal(self.manager.goal)
+        return why
+
+    def run(self, seconds: float, until=None):
+        for _ in range(int(round(seconds / DT))):
+            self.last_state = self.state()
+            r = self.manager.step(self.last_state)
+            self.events += [(self.sim.time, e) for e in r.events]
+            self.log += r.log
+            if r.reference is not None:
+                self.references.append(r.reference)
+                self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
+            for e in self.sim.step(r.targets):
+                self.events.append((self.sim.time, e))
+                self.manager.on_event(e.type, e.goal_id, "bob_sim")
+            if until is not None and until():
+                return True
+        return False
+
+    def skills(self):
+        return [e.detail for _, e in self.events if e.type == EventType.SKILL_CHANGED]
+
+
+@pytest.fixture(scope="module")
+def loop_set():
+    return PolicySet.from_dict(STAND_INS)
+
+
+def test_a_selection_switches_phase_matched_and_placed_on_bob(loop_set):
+    loop = Loop(loop_set)
+    loop.run(0.5)
+    assert loop.skills() == ["walk"] and loop.references[0].placement.unmoved
+    assert any("no_such_walk_policy" in p for p in loop.problems)
+    before = loop.state()
+    assert loop.manager.select("spinkick") is None
+    assert loop.run(1.5, until=lambda: loop.manager.current == "spinkick")
+    ref = loop.references[-1]
+    assert ref.skill == "spinkick" and ref.stand_in is False and ref.controller == "clip_tracking:deepmimic/spinkick"
+    # The new reference starts where Bob is (the state it switched on), facing where he faces.
+    at = loop.last_state
+    placed = loop.sim.reference_pose(ref.time)
+    assert at.time == pytest.approx(ref.time)
+    assert np.linalg.norm(placed.root_pos[:2] - at.root_pos[:2]) < 1e-9
+    assert abs(math.remainder(heading(placed.root_quat) - heading(at.root_quat), 2 * math.pi)) < 1e-9
+    assert at.time - before.time < 1.0 + 1e-6          # at a planted foot, or after max_wait at most
+
+
+def test_a_strike_goal_on_the_reference_path_is_hit_and_bob_goes_back(loop_set):
+    loop = Loop(loop_set)
+    loop.manager.select("spinkick")
+    loop.run(1.0, until=lambda: loop.manager.current == "spinkick")
+    foot = loop.sim.layout.body_names.index("right_foot")
+    track = loop.controllers["spinkick"].track
+    # Sent shortly before the strike, where the reference's foot will be (as a script does).
+    while True:
+        when, position = next_strike(track, loop.manager.placement, foot, loop.sim.time, 0.1)
+        if when - loop.sim.time <= 0.3:
+            break
+        loop.run(DT)
+    assert loop.goal("right_foot", position) is None
+    loop.run(1.0, until=lambda: any(e.type == EventType.HIT for _, e in loop.events))
+    hits = [e for _, e in loop.events if e.type == EventType.HIT]
+    assert len(hits) == 1 and hits[0].goal_id == "g1" and hits[0].value >= 1.5
+    loop.run(1.5, until=lambda: loop.manager.current == "walk")
+    assert loop.skills() == ["walk", "spinkick", "walk"]
+
+
+def test_a_strike_goal_selects_the_skill_of_its_limb_and_same_clip_skills_keep_the_reference(loop_set):
+    loop = Loop(loop_set)
+    loop.run(0.3)
+    placement = loop.manager.placement
+    assert loop.goal("left_foot", (5.0, 0.0, 0.1)) is None
+    assert loop.manager.wanted == "step"
+    loop.run(1.0, until=lambda: loop.manager.current == "step")
+    assert loop.manager.placement is placement and "same reference clip" in loop.log[-1]
+
+
+def test_bad_input_is_refused_and_the_skill_kept(loop_set):
+    loop = Loop(loop_set)
+    loop.run(0.2)
+    assert "unknown skill" in loop.manager.select("fly")
+    assert "not one-hot" in loop.manager.select(one_hot=[1, 1, 0])
+    assert "no available skill" in loop.goal("right_hand", (0.5, 0, 1.2))
+    assert "NaN" in loop.goal("right_foot", (math.nan, 0, 1.3))      # the simulator says so with an event
+    assert "unreachable" in loop.goal("right_foot", (1e3, 0, 1.3))
+    loop.run(0.2)
+    rejected = [e.detail for _, e in loop.events if e.type == EventType.REJECTED]
+    assert len(rejected) == 3 and loop.manager.current == loop.manager.wanted == "walk"
+
+
+def test_a_new_episode_starts_on_the_initial_skill_again(loop_set):
+    loop = Loop(loop_set)
+    loop.manager.select("spinkick")
+    loop.run(1.5, until=lambda: loop.manager.current == "spinkick")
+    loop.manager.select("walk")          # and then the simulator restarts: episode and steps from 0
+    loop.sim.reset("clip")
+    loop.run(0.1)
+    assert loop.manager.current == "walk" and loop.references[-1].episode == loop.sim.episode
+    assert loop.references[-1].step == 0 and loop.skills()[-1] == "walk"
+    assert any(line.startswith(f"episode {loop.sim.episode}") for line in loop.log)
+
+
+# -- the strike policy's observation is the training env's ------------------------------------
+@pytest.fixture(scope="module")
+def strike_policy(tmp_path_factory):
+    import torch
+
+    from bob_policy.checkpoint import save_checkpoint
+    from bob_policy.ppo.networks import ActorCritic
+    from bob_policy.training import TrainConfig, policy_metadata
+    from bob_sim.envs.imitation import ImitationEnv
+
+    root = tmp_path_factory.mktemp("strike_policy")
+    cfg_path = root / "tiny_strike.yaml"
+    cfg_path.write_text(yaml.safe_dump({
+        "name": "tiny_strike", "env": {"clip": "deepmimic/spinkick", "num_envs": 1, "action_scale": 0.2,
+                                       "strike": {"limb": "right_foot", "distance": [0.45, 0.75],
+                                                  "bearing": 2.64}},
+        "ppo": {"actor_hidden": [32, 32], "critic_hidden": [32, 32]}, "run": {"seed": 3}}))
+    cfg = TrainConfig.load(cfg_path)
+    env = ImitationEnv(cfg.env)
+    torch.manual_seed(0)
+    model = ActorCritic(env.num_obs, env.num_actions, (32, 32), (32, 32))
+    with torch.no_grad():
+        for p in model.actor.parameters():      # actions that matter, not the near-zero initial ones
+            p.normal_(0.0, 0.3)
+    folder = save_checkpoint(root / "policy", model, policy_metadata(cfg, env))
+    return folder, env
+
+
+def test_a_strike_policy_sees_and_acts_as_in_training(strike_policy):
+    from bob_description.model import load_bob
+    folder, env = strike_policy
+    model, layout, _ = load_bob()
+    skill = PolicySkill(folder, model, layout, DT)
+    assert skill.takes_strike and skill.policy.meta["observation"]["size"] == skill.obs.size + 4
+    frame = 9
+    obs_env = env.reset_at(np.array([frame]))[0]
+    cur = env._current()
+    target, hit = env.strike.target[0].copy(), bool(env.strike.hit[0])
+    # The same moment seen in a world where the clip was placed elsewhere, turned:
+    p = Placement(frame * DT, 4.0, 1.1, np.array([2.0, -1.0, 0.0]))
+    s = SkillState(1, 120, 4.0, p.point_to_world(cur["root_pos"][0]), p.quat_to_world(cur["root_quat"][0]),
+                   p.vector_to_world(cur["root_lin_vel"][0]), p.vector_to_world(cur["root_ang_vel"][0]),
+                   cur["joint_pos"][0], cur["joint_vel"][0], p.point_to_world(cur["body_pos"][0]), np.ones(2, bool))
+    strike = StrikeInput(p.point_to_world(target), hit)
+    np.testing.assert_allclose(skill.observe(s, frame, p, strike), obs_env, atol=1e-9)
+    # ... and its PD targets are the training env's: next reference frame + scaled action, clipped.
+    action = skill.policy.act(obs_env[None])[0]
+    i_next, _ = env.ref.index(np.array([frame + 1]))
+    expected = np.clip(env.ref.joint_pos[i_next[0]] + env.cfg.action_scale * action, env.lo, env.hi)
+    np.testing.assert_allclose(skill.act(s, frame, p, strike), expected, atol=1e-9)
+    with pytest.raises(ValueError, match="strike input"):
+        skill.observe(s, frame, p, None)
