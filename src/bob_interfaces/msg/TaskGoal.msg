@@ -6,7 +6,8 @@ uint8 STRIKE=1      # hit a spherical target with a limb
 uint8 REACH=2       # bring an end effector to a position
 uint8 NAVIGATE=3    # bring the root (pelvis) within `radius` of a position on the ground
 
-std_msgs/Header header
+std_msgs/Header header           # stamp: when the goal takes effect, simulation time; zero or past: at once
+                                 # (a script schedules a target for a given step, whatever the wall clock)
 string id                        # caller's name for this goal; echoed in TaskEvents
 uint8 type
 geometry_msgs/Point position     # target centre (m)

@@ -27,7 +27,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from bob_description.ros_tf import stamp, vector
+from bob_description.ros_tf import stamp, stamp_to_sec, vector
 from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, SkillSelect, TaskEvent, TaskGoal
 from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
@@ -123,7 +123,7 @@ class PolicyNode(Node):
             return          # the simulator refuses it, with the reason
         p = msg.position
         why = self.manager.set_goal(msg.type, (p.x, p.y, p.z), msg.radius, msg.limb, msg.min_speed, msg.timeout,
-                                    msg.id)
+                                    msg.id, active_from=stamp_to_sec(msg.header.stamp))
         if why:
             self.get_logger().warning(f"not pursued: {why}")
         self._flush_events()

@@ -366,6 +366,7 @@ class SkillManager:
         self.placement = Placement()
         self.episode, self.last_step, self.last_time = None, -1, -math.inf
         self.goal: Optional[Goal] = None
+        self.goal_from = 0.0
         self.goal_skill: Optional[str] = None
         self.hit = False
         self.last_target: Optional[np.ndarray] = None
@@ -397,8 +398,11 @@ class SkillManager:
         return list(r.notes) if r is not None else ["nothing in its `use` list loaded"]
 
     def set_goal(self, msg_type: int, position, radius: float, limb: str, min_speed: float, timeout: float,
-                 goal_id: str) -> Optional[str]:
-        """A /task_goal message; returns the reason when the manager does not pursue it."""
+                 goal_id: str, active_from: float = 0.0) -> Optional[str]:
+        """A /task_goal message; returns the reason when the manager does not pursue it.
+        A goal stamped ahead (`active_from`, simulation time) selects its skill at once,
+        so the switch is done by then; its target is in the observation from then on,
+        as the simulator watches it from then on."""
         from bob_sim.tasks import GoalError
         try:
             goal = Goal.checked(msg_type, position, radius, limb, min_speed, timeout, goal_id, self.world_strike)
@@ -416,8 +420,7 @@ class SkillManager:
             limbs = sorted({s.strike for s in self.set.skills if s.strike and s.name in self.controllers})
             return self.reject(f"goal {goal_id!r}: no available skill of policy set {self.set.name!r} strikes "
                                 f"with {goal.limb!r} (strike limbs: {limbs}); keeping {self.wanted!r}", goal_id)
-        self.goal, self.goal_skill, self.hit = goal, skill, False
-        self.last_target = goal.position.copy()
+        self.goal, self.goal_skill, self.hit, self.goal_from = goal, skill, False, active_from
         self._want(skill)
         return None
 
@@ -539,7 +542,8 @@ class SkillManager:
         the state after a hit (flag 1, the last target), where training's task reward is
         already 1 and only the imitation is left to do."""
         limb = self.set.skill(self.current).strike
-        if self.goal is not None and self.goal.limb == limb:
+        if self.goal is not None and self.goal.limb == limb and s.time >= self.goal_from - 1e-9:
+            self.last_target = self.goal.position
             return StrikeInput(self.goal.position, self.hit)
         if self.last_target is None:
             fwd = quat_rotate(s.root_quat, np.array([1.0, 0.0, 0.0]))

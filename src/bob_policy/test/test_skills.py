@@ -251,3 +251,20 @@ def test_a_strike_policy_sees_and_acts_as_in_training(strike_policy):
     np.testing.assert_allclose(skill.act(s, frame, p, strike), expected, atol=1e-9)
     with pytest.raises(ValueError, match="strike input"):
         skill.observe(s, frame, p, None)
+
+
+def test_a_policy_that_does_not_load_is_passed_over_with_the_reason(strike_policy, tmp_path):
+    import shutil
+    folder, _ = strike_policy
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    shutil.copy(folder / "policy.json", broken / "policy.json")          # metadata, but no weights
+    pset = PolicySet.from_dict({"name": "b", "skills": [
+        {"name": "kick", "use": [str(broken), "clip_tracking:deepmimic/spinkick"], "strike": "right_foot"},
+        {"name": "gone", "use": ["no_such_policy", "clip_tracking:no_such_clip"]}]})
+    controllers, resolved, problems = load_skills(pset, DT, log=lambda _: None)
+    assert resolved["kick"].kind == "clip_tracking" and resolved["kick"].stand_in
+    assert any("no weights" in p for p in problems) and any("'gone' left out" in p for p in problems)
+    assert set(controllers) == {"kick"}
+    with pytest.raises(PolicySetError, match="no policy set 'no_such_set'"):
+        load_policy_set("no_such_set")

@@ -28,6 +28,10 @@ class AppArg:
     description: str
 
 
+# The nodes of an app that subscribe to /bob/state: the simulator waits for each of them.
+LISTENERS = ("policy_node", "recorder_node", "script_node")
+
+
 @dataclass(frozen=True)
 class App:
     name: str
@@ -43,7 +47,13 @@ class App:
         return {a.name: given.get(a.name, a.default) for a in self.arguments}
 
     def nodes(self, given: dict[str, str]) -> list[NodeSpec]:
-        return self.build(self.resolve(given))
+        nodes = self.build(self.resolve(given))
+        # The simulator starts once the app's own listeners are up, by name (bob_sim.sim_node).
+        sim = next((n for n in nodes if n.executable == "sim_node"), None)
+        if sim is not None:
+            sim.parameters["wait_for"] = ",".join(n.name for n in nodes if n.executable in LISTENERS)
+        return nodes
+
 
 
 COMMON = (

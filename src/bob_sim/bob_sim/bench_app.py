@@ -50,7 +50,8 @@ def _run(mode: str, seconds: float, policy_set: str, script: str, stats: Path, c
 def realtime(seconds: float, policy_set: str, script: str, tmp: Path) -> dict:
     stats = tmp / "realtime.json"
     watch = _run("realtime", seconds, policy_set, script, stats, commands=True)
-    states = [s for s in watch.states if s[0] >= 30]          # after a one-second warm-up
+    first = min((step for step, _ in watch.commands), default=0)
+    states = [s for s in watch.states if s[0] >= first + 30]  # a second after the controller's first answer
     if len(states) < 30:
         raise RuntimeError(f"too few states in real time ({len(watch.states)})")
     periods = np.diff([s[1] for s in states]) * 1e3

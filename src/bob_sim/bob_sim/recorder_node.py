@@ -39,7 +39,7 @@ class RecorderNode(Node):
             self.bag.add_topic(topic.name, topic.type, "latched" if topic.latched else "default")
             self.create_subscription(topics.message_class(topic.type), topic.name,
                                      lambda data, n=topic.name: self.bag.write_raw(n, time.time_ns(), data),
-                                     topics.qos(topic, depth=1000), raw=True)
+                                     topics.qos(topic, depth=1000, latched_depth=1000), raw=True)
         self.get_logger().info(f"recording {len(names)} topics into {output}")
 
     def close(self) -> None:

@@ -11,7 +11,7 @@ the first state at or after its time.
           id: kick1
           limb: right_foot
           frame: reference    # where the running skill's reference moves `limb` fastest next
-          lead: 0.3           #   (plus `position` as an offset, world axes), sent `lead` s before
+          lead: 0.3           #   (plus `position` as an offset, world axes), in effect `lead` s before
           skill: spinkick     # optional: wait (after `at`) until this skill's reference runs
           radius: 0.2
           timeout: 3.0        # s; 0: none
@@ -22,9 +22,11 @@ Target frames: `world` (x, y, z in the world), `bob` (x forward and y left of
 Bob's pelvis heading, z above the floor), `reference` (above). The last is what
 a clip-tracking stand-in can hit (its limb follows its reference's path); a
 trained strike policy bends its motion to any target of its training distribution.
-A `reference` target is sent shortly before the strike (`lead`), not at `at`:
-placed a cycle ahead, it would stand where Bob's pelvis or torso passes first,
-which fails the goal (the strike rule's forbidden bodies).
+A `reference` target takes effect shortly before the strike (`lead`): there a
+cycle ahead, it would stand where Bob's pelvis or torso passes first, which fails
+the goal (the strike rule's forbidden bodies). It is sent at once, stamped with
+that time (TaskGoal.header.stamp), and the simulator sets it then: in lock-step
+the run is the same however late the message arrives.
 """
 from __future__ import annotations
 
@@ -179,26 +181,26 @@ def _action(a, where: str) -> Action:
         lead=_number(s.get("lead", 0.3), f"{where}: lead"), skill=str(s.get("skill") or "")))
 
 
-# A `reference` target goes out at least this long before its strike: the goal has to
-# reach the simulator (a message, a step) before the limb does.
-MIN_LEAD = 0.1
+# A `reference` target is for a strike at least this far ahead: the goal message has to
+# reach the simulator before the step it is stamped for (in real time, a few ms).
+MIN_LEAD = 0.2
 
 
 def target_position(spec: StrikeSpec, now: float, root_pos=None, root_quat=None, strike=None):
-    """The world position of a scripted target, or None when it is not time to send it
-    yet (a `reference` target more than `lead` s before its strike). `strike(limb, now,
-    lead)` gives the running reference's next strike (time, position) at least `lead`
-    ahead, or None; needed for the `reference` frame."""
+    """(world position, simulation time it takes effect) of a scripted target; the time
+    is `now` but for a `reference` target (`lead` s before its strike). `strike(limb,
+    now, lead)` gives the running reference's next strike (time, position) at least
+    `lead` ahead, or None; needed for the `reference` frame."""
     offset = np.asarray(spec.position, dtype=float)
     if spec.frame == "world":
-        return offset
+        return offset, now
     if spec.frame == "bob":
         if root_pos is None:
             raise ScriptError(f"target {spec.id}: no state of Bob yet")
         turned = quat_rotate(yaw_quat(heading(np.asarray(root_quat, float))), np.array([offset[0], offset[1], 0.0]))
-        return np.array([root_pos[0] + turned[0], root_pos[1] + turned[1], offset[2]])
+        return np.array([root_pos[0] + turned[0], root_pos[1] + turned[1], offset[2]]), now
     found = strike(spec.limb, now, MIN_LEAD) if strike is not None else None
     if found is None:
         raise ScriptError(f"target {spec.id}: the running reference has no strike of {spec.limb} ahead")
     when, position = found
-    return position + offset if when - now <= max(spec.lead, MIN_LEAD) + 1e-9 else None
+    return position + offset, max(now, when - spec.lead)

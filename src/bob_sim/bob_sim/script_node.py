@@ -85,27 +85,27 @@ class ScriptNode(Node):
                 sel.header.stamp = msg.header.stamp
                 self.pub_select.publish(sel)
             else:
-                goal = TaskGoal(type=TaskGoal.NONE, id="clear")
+                goal, at = TaskGoal(type=TaskGoal.NONE, id="clear"), now
                 if action.strike is not None:
                     s = action.strike
                     q = msg.root_pose.orientation
                     try:
-                        pos = target_position(s, now, (msg.root_pose.position.x, msg.root_pose.position.y,
-                                                       msg.root_pose.position.z), (q.w, q.x, q.y, q.z), self._strike)
+                        pos, at = target_position(s, now, (msg.root_pose.position.x, msg.root_pose.position.y,
+                                                           msg.root_pose.position.z), (q.w, q.x, q.y, q.z),
+                                                  self._strike)
                     except ScriptError as exc:
                         self.get_logger().warning(f"t={now:.2f} s: skipped: {exc}")
                         self.script.mark_sent(number)
                         continue
-                    if pos is None:
-                        continue        # a reference target waits for its strike to come near
                     goal = TaskGoal(id=s.id, type=TaskGoal.STRIKE, radius=s.radius, limb=s.limb,
                                     min_speed=s.min_speed, timeout=s.timeout)
                     goal.position.x, goal.position.y, goal.position.z = (float(v) for v in pos)
-                goal.header.stamp = stamp(now)
+                goal.header.stamp = stamp(at)         # in effect from then (the simulator holds it)
                 goal.header.frame_id = "world"
                 self.pub_goal.publish(goal)
             self.script.mark_sent(number)
-            self.get_logger().info(f"t={now:.2f} s: {action.describe()}")
+            self.get_logger().info(f"t={now:.2f} s: {action.describe()}"
+                                   + (f", in effect at t={at:.2f} s" if action.strike is not None and at > now else ""))
 
 
 def main(args=None) -> int:

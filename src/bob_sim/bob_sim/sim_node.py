@@ -68,6 +68,9 @@ class SimNode(Node):
         # Lock-step waits (up to `wait_timeout` wall s) for this many /bob/state
         # subscribers (controller, recorder) before its first step, so no step is missed.
         self.declare_parameter("min_subscribers", 1)
+        # ... and for these nodes by name (comma-separated): other listeners (a test, a
+        # benchmark) must not make the count while the app's own nodes are still starting.
+        self.declare_parameter("wait_for", "")
         self.declare_parameter("wait_timeout", 20.0)
         p = lambda name: self.get_parameter(name).value  # noqa: E731
 
@@ -98,6 +101,7 @@ class SimNode(Node):
         self.state_messages = StateMessages(self.joint_names, self.body_names)
         self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
         self.goal_marker: Optional[Goal] = None
+        self.scheduled_goal: Optional[tuple[float, Goal]] = None     # (simulation time, goal)
         self.hit_marker: Optional[tuple[tuple, float]] = None
 
         pub = lambda t, cls: self.create_publisher(cls, t.name, topics.qos(t))  # noqa: E731
@@ -185,6 +189,15 @@ class SimNode(Node):
         except GoalError as exc:
             self._reject(f"goal {msg.id!r}: {exc}", msg.id)
             return
+        at = stamp_to_sec(msg.header.stamp)
+        if at > self.sim.time + 1e-9:
+            # Scheduled: it takes effect with the first step at or after its stamp.
+            self.scheduled_goal = (at, goal)
+            return
+        self._set_goal(goal)
+
+    def _set_goal(self, goal: Goal) -> None:
+        self.scheduled_goal = None
         self.sim.set_goal(goal)
         self.goal_marker = goal if goal.type != GoalType.NONE else None
         kind = GoalType(goal.type).name.lower()
@@ -229,6 +242,8 @@ class SimNode(Node):
 
     # -- stepping --------------------------------------------------------------------
     def advance(self) -> None:
+        if self.scheduled_goal is not None and self.sim.time >= self.scheduled_goal[0] - 1e-9:
+            self._set_goal(self.scheduled_goal[1])
         events = self.sim.step(self.targets)
         for e in events:
             self.pub_events.publish(event_msg(e, self.sim.time, SOURCE))
@@ -251,7 +266,7 @@ class SimNode(Node):
         now = time.monotonic()
         if not self._started:
             wanted = int(self.get_parameter("min_subscribers").value)
-            if self.pub_state.get_subscription_count() >= wanted:
+            if self.pub_state.get_subscription_count() >= wanted and not self._missing_subscribers():
                 # Matched on /bob/state; give discovery of the other topics a moment.
                 self._ready_since = self._ready_since or now
                 if now - self._ready_since < 0.5:
@@ -260,13 +275,21 @@ class SimNode(Node):
                 return
             else:
                 self.get_logger().warning(f"starting with {self.pub_state.get_subscription_count()} of "
-                                          f"{wanted} /bob/state subscribers")
+                                          f"{wanted} /bob/state subscribers (missing: "
+                                          f"{self._missing_subscribers() or 'none by name'})")
             self._started = True
             self.publish_all()
             return
         if self.mode == "lockstep" and now - self._last_publish_wall > float(
                 self.get_parameter("lockstep_resend").value):
             self.publish_state()
+
+    def _missing_subscribers(self) -> list[str]:
+        names = [n for n in str(self.get_parameter("wait_for").value).split(",") if n]
+        if not names:
+            return []
+        there = {i.node_name for i in self.get_subscriptions_info_by_topic(topics.STATE.name)}
+        return [n for n in names if n not in there]
 
     # -- output ------------------------------------------------------------------------
     def publish_all(self) -> None:

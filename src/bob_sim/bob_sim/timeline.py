@@ -60,7 +60,7 @@ class Attempt:
     ended_at: Optional[float] = None
     time_to_hit: Optional[float] = None
     speed: Optional[float] = None    # limb speed toward the target at the hit, m/s
-    skill: str = ""                  # running when the attempt ended (or when it was set, if open)
+    skill: str = ""                  # running up to its end (for an open one: when it was set)
     stand_in: bool = False
     detail: str = ""
 
@@ -80,10 +80,12 @@ def skill_segments(events: list[EventRecord], references: list[ReferenceRecord],
 
 
 def skill_at(segments: list[Segment], t: float) -> Optional[Segment]:
+    """The segment running up to time t: a switch stamped t itself (the skill manager's
+    answer to a hit at t) comes after what happened at t."""
     for s in reversed(segments):
-        if s.start <= t + 1e-9:
+        if s.start < t - 1e-9:
             return s
-    return None
+    return segments[0] if segments and segments[0].start <= t + 1e-9 else None
 
 
 def strike_attempts(events: list[EventRecord], segments: list[Segment], goals: Optional[dict] = None) -> list[Attempt]:

@@ -40,12 +40,14 @@ BY_NAME = {t.name: t for t in RECORDED}
 REFERENCE_PREFIX = "reference/"
 
 
-def qos(topic: Topic, depth: int = 100) -> QoSProfile:
+def qos(topic: Topic, depth: int = 100, latched_depth: int = 1) -> QoSProfile:
     """Reliable everywhere (lock-step must not lose a command); latched topics keep
-    their last message for late joiners, as robot_state_publisher does."""
+    their last message for late joiners, as robot_state_publisher does. A reader that
+    must see every message of a latched topic (the recorder) asks for a deeper
+    `latched_depth`: a depth-1 reader keeps only the latest of a burst."""
     if topic.latched:
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=latched_depth,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 

@@ -111,14 +111,16 @@ def test_the_shipped_demo_script_loads():
 
 def test_targets_in_each_frame():
     world = StrikeSpec("w", "right_foot", "world", (1.0, 2.0, 1.3))
-    assert np.allclose(target_position(world, 0.0), (1.0, 2.0, 1.3))
+    pos, at = target_position(world, 2.0)
+    assert np.allclose(pos, (1.0, 2.0, 1.3)) and at == 2.0
     bob = StrikeSpec("b", "right_foot", "bob", (0.6, 0.0, 1.35))
     half_turn = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))          # facing +y
-    assert np.allclose(target_position(bob, 0.0, (1.0, 1.0, 0.9), half_turn), (1.0, 1.6, 1.35))
+    assert np.allclose(target_position(bob, 0.0, (1.0, 1.0, 0.9), half_turn)[0], (1.0, 1.6, 1.35))
     ref = StrikeSpec("r", "right_foot", "reference", (0.0, 0.0, 0.1), lead=0.3)
     strike_in = lambda seconds: (lambda limb, now, lead: (now + seconds, np.array([2.0, 0.0, 1.2])))  # noqa: E731
-    assert target_position(ref, 5.0, strike=strike_in(0.8)) is None                # not yet: sent 0.3 s before
-    assert np.allclose(target_position(ref, 5.0, strike=strike_in(0.25)), (2.0, 0.0, 1.3))
+    pos, at = target_position(ref, 5.0, strike=strike_in(0.8))
+    assert np.allclose(pos, (2.0, 0.0, 1.3)) and at == pytest.approx(5.5)         # in effect 0.3 s before
+    assert target_position(ref, 5.0, strike=strike_in(0.25))[1] == 5.0
     with pytest.raises(ScriptError, match="no strike"):
         target_position(ref, 5.0, strike=lambda *a: None)
 

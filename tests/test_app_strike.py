@@ -1,0 +1,199 @@
+"""The strike app headless in lock-step: a script and this test send skill selections
+and strike goals (good and bad) while it runs; its bag is recorded and evaluated. And
+the policy node resyncs when the simulation node restarts under it.
+
+The policy set here has clip-tracking stand-ins only (its walk names a policy that does
+not exist), so the test does not depend on which policies are trained. With the root
+carried on the reference, a stand-in hits a target put on its reference's limb path."""
+import math
+import threading
+
+import numpy as np
+import pytest
+import yaml
+from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, TaskEvent, TaskGoal
+
+from bob_description.model import load_bob
+from bob_description.ros_tf import stamp_to_sec
+from bob_retarget.clip import load_clip
+from bob_retarget.library import resolve_clip
+from bob_sim import topics
+from bob_sim.bag import bag_summary
+from bob_sim.envs.reference import ReferenceTrack
+from bob_sim.evaluate import evaluate_bag, write_report
+from bob_sim.placement import Placement
+from bob_sim.runner import run_app
+from bob_sim.strike_points import next_strike
+
+DURATION = 14.0
+
+POLICY_SET = {
+    "name": "stand_ins", "initial": "walk",
+    "skills": [
+        {"name": "walk", "use": ["no_such_walk_policy", "clip_tracking:deepmimic/walk"]},
+        {"name": "spinkick", "use": ["clip_tracking:deepmimic/spinkick"], "strike": "right_foot"},
+        {"name": "step", "use": ["clip_tracking:deepmimic/walk"], "strike": "left_foot"},
+    ]}
+
+SCRIPT = {"actions": [
+    {"at": 1.0, "select": "spinkick"},
+    {"at": 1.0, "strike": {"id": "kick1", "limb": "right_foot", "frame": "reference", "skill": "spinkick",
+                           "lead": 0.3, "timeout": 3.0}}]}
+
+
+class Watch:
+    """What the test sees of the running graph, and what it sends into it."""
+
+    def __init__(self, ros):
+        self.ros, n = ros, ros.node
+        self.states, self.events, self.references = [], [], []
+        n.create_subscription(BobState, topics.STATE.name, self.states.append, topics.qos(topics.STATE))
+        n.create_subscription(TaskEvent, topics.EVENTS.name, self.events.append, topics.qos(topics.EVENTS))
+        n.create_subscription(ReferenceMotion, topics.REFERENCE.name, self.references.append,
+                              topics.qos(topics.REFERENCE))
+        self.select_pub = n.create_publisher(SkillSelect, topics.SKILL_SELECT.name, topics.qos(topics.SKILL_SELECT))
+        self.goal_pub = n.create_publisher(TaskGoal, topics.TASK_GOAL.name, topics.qos(topics.TASK_GOAL))
+
+    def now(self) -> float:
+        return stamp_to_sec(self.states[-1].header.stamp) if self.states else 0.0
+
+    def skills(self) -> list[str]:
+        return [e.detail for e in self.events if e.type == TaskEvent.SKILL_CHANGED]
+
+    def rejected(self, text: str, source: str = "") -> bool:
+        return any(e.type == TaskEvent.REJECTED and text in e.detail and (not source or e.source == source)
+                   for e in self.events)
+
+    def select(self, name="", index=-1, one_hot=()):
+        self.select_pub.publish(SkillSelect(name=name, index=index, one_hot=list(one_hot)))
+
+    def goal(self, goal_id, limb, position, min_speed=0.0, timeout=0.0):
+        g = TaskGoal(id=goal_id, type=TaskGoal.STRIKE, radius=0.2, limb=limb, min_speed=min_speed, timeout=timeout)
+        g.position.x, g.position.y, g.position.z = (float(v) for v in position)
+        self.goal_pub.publish(g)
+
+    def wait(self, condition, timeout=30.0, what=""):
+        assert self.ros.spin_until(condition, timeout), f"timed out waiting for {what}"
+
+
+@pytest.fixture(scope="module")
+def policy_set(tmp_path_factory):
+    path = tmp_path_factory.mktemp("strike_app") / "stand_ins.yaml"
+    path.write_text(yaml.safe_dump(POLICY_SET))
+    return path
+
+
+@pytest.fixture(scope="module")
+def run(policy_set, tmp_path_factory):
+    """The app runs on a thread; this test node drives it live and keeps what it saw."""
+    from conftest import TestNode
+    root = policy_set.parent
+    script = root / "script.yaml"
+    script.write_text(yaml.safe_dump(SCRIPT))
+    bag = root / "bag"
+    ros = TestNode()
+    watch = Watch(ros)
+    status = {}
+    app = threading.Thread(target=lambda: status.update(code=run_app("strike", {
+        "duration": str(DURATION), "record": str(bag), "policy_set": str(policy_set), "script": str(script)})))
+    app.start()
+    try:
+        drive(watch)
+        app.join(120)
+    finally:
+        ros.close()
+    assert status.get("code") == 0
+    return bag, watch
+
+
+def drive(w: Watch) -> None:
+    # The script's kick: switch to spinkick, a target on its reference's kick, a hit, back to walking.
+    w.wait(lambda: w.skills()[-3:] == ["walk", "spinkick", "walk"], what="the scripted kick and the return")
+    # Bad input, each refused with its reason while Bob walks on. /skill_select and /task_goal
+    # keep only their latest message (latched, depth 1): one at a time.
+    for send, reason, source in (
+            (lambda: w.select(name="fly"), "unknown skill", "bob_policy"),
+            (lambda: w.select(one_hot=[1.0, 1.0, 0.0]), "not one-hot", "bob_policy"),
+            (lambda: w.select(name="walk", index=1), "exactly one", "bob_policy"),
+            (lambda: w.select(index=7), "out of range", "bob_policy"),
+            (lambda: w.goal("nan", "right_foot", (math.nan, 0.0, 1.3)), "NaN", "bob_sim"),
+            # The simulator takes this one; no skill of the set strikes with a hand.
+            (lambda: w.goal("far_hand", "right_hand", (20.0, 20.0, 1.2)), "strikes with", "bob_policy")):
+        send()
+        w.wait(lambda: w.rejected(reason, source), what=reason)
+    assert w.skills()[-1] == "walk"
+    # A goal alone selects the skill for its limb: a left-foot target on the walk's foot path,
+    # two seconds ahead (the `step` skill runs the same clip, so the path goes on unchanged).
+    ref = w.references[-1]
+    assert ref.skill == "walk"
+    model, layout = load_bob()[:2]
+    track = ReferenceTrack.build(load_clip(resolve_clip(ref.clip), layout), model, layout, 1 / 30)
+    placement = Placement(ref.clip_time, stamp_to_sec(ref.header.stamp), ref.yaw,
+                          np.array([ref.offset.x, ref.offset.y, ref.offset.z]))
+    _, position = next_strike(track, placement, layout.body_names.index("left_foot"), w.now(), lead=2.0)
+    w.goal("step1", "left_foot", position, min_speed=0.5, timeout=5.0)
+    w.wait(lambda: any(e.type == TaskEvent.HIT and e.goal_id == "step1" for e in w.events), what="the step hit")
+    w.wait(lambda: w.skills()[-1] == "walk" and "step" in w.skills(), what="the return after the step")
+    # Selections by one-hot and by index.
+    w.select(one_hot=[0.0, 1.0, 0.0])
+    w.wait(lambda: w.skills()[-1] == "spinkick", what="spinkick by one-hot")
+    w.select(index=0)
+    w.wait(lambda: w.skills()[-1] == "walk", what="walk by index")
+
+
+def test_the_bag_holds_the_run_and_its_skill_references(run):
+    bag, watch = run
+    counts = {t: n for t, (_type, n) in bag_summary(bag).topics.items()}
+    steps = int(DURATION * 30)
+    assert counts["/bob/state"] == counts["/bob/command"] == steps + 1      # lock-step: nothing lost
+    assert counts["/bob/reference"] == len(watch.skills()) >= 7
+    assert counts["/skill_select"] >= 7 and counts["/task_goal"] >= 3
+
+
+def test_the_evaluation_shows_the_hits_events_and_skill_timeline(run, tmp_path):
+    bag, _ = run
+    report = evaluate_bag(bag)
+    timeline = [s["skill"] for s in report.skills["timeline"]]
+    assert timeline == ["walk", "spinkick", "walk", "step", "walk", "spinkick", "walk"]
+    assert report.skills["per_skill"]["walk"]["stand_in"] and report.skills["per_skill"]["walk"]["controller"] \
+        == "clip_tracking:deepmimic/walk"
+    assert any("walk" in n and "stand-in" in n for n in report.notes)
+    strike = report.strike
+    outcomes = {a["id"]: a["outcome"] for a in strike["list"]}
+    assert outcomes == {"kick1": "hit", "far_hand": "replaced", "step1": "hit"}
+    assert strike["hits"] == 2 and strike["hit_rate"] == pytest.approx(2 / 3)
+    kick = next(a for a in strike["list"] if a["id"] == "kick1")
+    assert kick["skill"] == "spinkick" and 0 < kick["time_to_hit"] < 0.5 and kick["speed"] >= 1.5
+    step = next(a for a in strike["list"] if a["id"] == "step1")
+    assert step["skill"] == "step" and 1.0 < step["time_to_hit"] < 3.0
+    assert report.falls == 0 and report.events["HIT"] == 2
+    for reason in ("no_such_walk_policy", "unknown skill 'fly'", "not one-hot", "exactly one", "out of range",
+                   "NaN", "strikes with"):
+        assert any(reason in r for r in report.rejected), reason
+    assert report.tracking_error_cm["root_relative"]["mean"] < 15.0
+    paths = write_report(report, tmp_path)
+    assert paths["timeline"].stat().st_size > 10_000 and (tmp_path / "report.json").exists()
+
+
+def test_the_policy_node_resyncs_when_the_simulator_restarts(ros, start_node, policy_set):
+    sim_params = dict(mode="lockstep", reference_clip="deepmimic/walk", root_mode="reference", reset_mode="clip",
+                      min_subscribers=2, wait_for="bob_policy", lockstep_resend=0.2)
+    w = Watch(ros)                      # listening before the nodes say anything
+    sim = start_node("bob_sim", "sim_node", "bob_sim", **sim_params)
+    policy = start_node("bob_policy", "policy_node", "bob_policy", controller="skills",
+                        policy_set=str(policy_set), initial_skill="fly")
+    w.wait(lambda: w.states and w.states[-1].step >= 30, what="30 steps")
+    assert w.rejected("initial skill 'fly'", "bob_policy") and w.skills()[0] == "walk"
+    w.select(name="spinkick")
+    w.wait(lambda: "spinkick" in w.skills(), what="spinkick")
+    sim.stop()
+    before, references = len(w.states), len(w.references)
+    sim = start_node("bob_sim", "sim_node", "bob_sim_2", **sim_params)
+    # A new simulator: steps from 0 again, the policy node answers them (lock-step resumes) and
+    # starts the episode on its initial skill, with a reference for the new episode.
+    w.wait(lambda: len(w.states) > before and w.states[-1].step >= 30, what="lock-step after the restart")
+    restarted = w.states[before:]
+    assert restarted[0].step == 0
+    assert any(r.step == 0 and r.skill == "walk" for r in w.references[references:])
+    assert policy.proc.poll() is None
+    assert "from step 0" in policy.output()
