@@ -74,7 +74,8 @@ class PolicyNode(Node):
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
         self.cpu_times: list[float] = []
-        self.parse_times: list[float] = []
+        self.parse_times: list[float] = []     # BobState -> SkillState
+        self.act_times: list[float] = []       # the skill manager and the skill's controller
         self.last_time = 0.0
         self._feet = None
         self.get_logger().info(f"controller {self.controller.name}")
@@ -149,7 +150,9 @@ class PolicyNode(Node):
                 s = self.skill_state(msg)
                 self.parse_times.append(time.perf_counter() - start)
                 self.last_time = s.time
+                started = time.perf_counter()
                 result = self.manager.step(s)
+                self.act_times.append(time.perf_counter() - started)
                 # The reference first: the simulator carries the root on it from the next step.
                 if result.reference is not None:
                     self._publish_reference(result.reference)
@@ -186,7 +189,8 @@ class PolicyNode(Node):
         return {"controller": self.controller.name, "commands": len(self.latencies),
                 "latency_ms": summary(np.array(self.latencies) * 1e3),
                 "cpu_ms": summary(np.array(self.cpu_times) * 1e3),
-                "parse_ms": summary(np.array(self.parse_times) * 1e3)}
+                "parse_ms": summary(np.array(self.parse_times) * 1e3),
+                "act_ms": summary(np.array(self.act_times) * 1e3)}
 
 
 def _xyz(v) -> np.ndarray:

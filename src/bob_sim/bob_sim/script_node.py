@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from bob_description.ros_tf import stamp, stamp_to_sec
@@ -118,8 +119,8 @@ def main(args=None) -> int:
         return 2
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -14,7 +14,7 @@ actions:
   # ... and by one-hot:
   - {at: 14.0, select: {one_hot: [0, 0, 1]}}          # punch
   - at: 14.0
-    strike: {id: punch1, limb: right_hand, frame: reference, skill: punch, lead: 0.0, timeout: 3.0}
+    strike: {id: punch1, limb: right_hand, frame: reference, skill: punch, lead: 0.2, timeout: 3.0}
   - {at: 18.0, select: walk}
   # A strike goal alone selects the skill that strikes with its limb:
   - at: 20.0
