@@ -57,8 +57,12 @@ class Watch:
     def now(self) -> float:
         return stamp_to_sec(self.states[-1].header.stamp) if self.states else 0.0
 
-    def skills(self) -> list[str]:
-        return [e.detail for e in self.events if e.type == TaskEvent.SKILL_CHANGED]
+    def skill(self, since: float = -1.0) -> str:
+        """The running skill, from the latest reference (latched: there however late this
+        node matched) if it started after `since`."""
+        if not self.references or stamp_to_sec(self.references[-1].header.stamp) <= since:
+            return ""
+        return self.references[-1].skill
 
     def rejected(self, text: str, source: str = "") -> bool:
         return any(e.type == TaskEvent.REJECTED and text in e.detail and (not source or e.source == source)
@@ -108,7 +112,7 @@ def run(policy_set, tmp_path_factory):
 
 def drive(w: Watch) -> None:
     # The script's kick: switch to spinkick, a target on its reference's kick, a hit, back to walking.
-    w.wait(lambda: w.skills()[-3:] == ["walk", "spinkick", "walk"], what="the scripted kick and the return")
+    w.wait(lambda: w.skill(since=1.0) == "walk", what="the scripted kick and the return")
     # Bad input, each refused with its reason while Bob walks on. /skill_select and /task_goal
     # keep only their latest message (latched, depth 1): one at a time.
     for send, reason, source in (
@@ -121,7 +125,7 @@ def drive(w: Watch) -> None:
             (lambda: w.goal("far_hand", "right_hand", (20.0, 20.0, 1.2)), "strikes with", "bob_policy")):
         send()
         w.wait(lambda: w.rejected(reason, source), what=reason)
-    assert w.skills()[-1] == "walk"
+    assert w.skill() == "walk"
     # A goal alone selects the skill for its limb: a left-foot target on the walk's foot path,
     # two seconds ahead (the `step` skill runs the same clip, so the path goes on unchanged).
     ref = w.references[-1]
@@ -133,12 +137,13 @@ def drive(w: Watch) -> None:
     _, position = next_strike(track, placement, layout.body_names.index("left_foot"), w.now(), lead=2.0)
     w.goal("step1", "left_foot", position, min_speed=0.5, timeout=5.0)
     w.wait(lambda: any(e.type == TaskEvent.HIT and e.goal_id == "step1" for e in w.events), what="the step hit")
-    w.wait(lambda: w.skills()[-1] == "walk" and "step" in w.skills(), what="the return after the step")
+    hit_at = next(stamp_to_sec(e.header.stamp) for e in w.events if e.type == TaskEvent.HIT and e.goal_id == "step1")
+    w.wait(lambda: w.skill(since=hit_at - 1e-6) == "walk", what="the return after the step")
     # Selections by one-hot and by index.
     w.select(one_hot=[0.0, 1.0, 0.0])
-    w.wait(lambda: w.skills()[-1] == "spinkick", what="spinkick by one-hot")
+    w.wait(lambda: w.skill() == "spinkick", what="spinkick by one-hot")
     w.select(index=0)
-    w.wait(lambda: w.skills()[-1] == "walk", what="walk by index")
+    w.wait(lambda: w.skill() == "walk", what="walk by index")
 
 
 def test_the_bag_holds_the_run_and_its_skill_references(run):
@@ -146,7 +151,7 @@ def test_the_bag_holds_the_run_and_its_skill_references(run):
     counts = {t: n for t, (_type, n) in bag_summary(bag).topics.items()}
     steps = int(DURATION * 30)
     assert counts["/bob/state"] == counts["/bob/command"] == steps + 1      # lock-step: nothing lost
-    assert counts["/bob/reference"] == len(watch.skills()) >= 7
+    assert counts["/bob/reference"] == 7
     assert counts["/skill_select"] >= 7 and counts["/task_goal"] >= 3
 
 
@@ -165,7 +170,7 @@ def test_the_evaluation_shows_the_hits_events_and_skill_timeline(run, tmp_path):
     kick = next(a for a in strike["list"] if a["id"] == "kick1")
     assert kick["skill"] == "spinkick" and 0 < kick["time_to_hit"] < 0.5 and kick["speed"] >= 1.5
     step = next(a for a in strike["list"] if a["id"] == "step1")
-    assert step["skill"] == "step" and 1.0 < step["time_to_hit"] < 3.0
+    assert step["skill"] == "step" and 1.0 < step["time_to_hit"] < 3.5      # the next swing 2 s ahead or more
     assert report.falls == 0 and report.events["HIT"] == 2
     for reason in ("no_such_walk_policy", "unknown skill 'fly'", "not one-hot", "exactly one", "out of range",
                    "NaN", "strikes with"):
@@ -183,10 +188,11 @@ def test_the_policy_node_resyncs_when_the_simulator_restarts(ros, start_node, po
     policy = start_node("bob_policy", "policy_node", "bob_policy", controller="skills",
                         policy_set=str(policy_set), initial_skill="fly")
     w.wait(lambda: w.states and w.states[-1].step >= 30, what="30 steps")
-    assert w.rejected("initial skill 'fly'", "bob_policy") and w.skills()[0] == "walk"
+    assert "initial skill 'fly' is not available" in policy.output() and w.references[0].skill == "walk"
     w.select(name="spinkick")
-    w.wait(lambda: "spinkick" in w.skills(), what="spinkick")
+    w.wait(lambda: w.skill() == "spinkick", what="spinkick")
     sim.stop()
+    ros.spin_until(lambda: False, timeout=0.5)        # take in what the old simulator sent last
     before, references = len(w.states), len(w.references)
     sim = start_node("bob_sim", "sim_node", "bob_sim_2", **sim_params)
     # A new simulator: steps from 0 again, the policy node answers them (lock-step resumes) and

@@ -1,6 +1,6 @@
 # The reference motion Bob follows from a given control step on: which clip, where
 # in it, and where its root path lies in the world. Published on /bob/reference by
-# the policy node at the start of every episode and whenever its skill changes. The
+# the policy node (latched) at the start of every episode and whenever its skill changes. The
 # simulation node draws it as the ghost (TF prefix `reference/`,
 # /reference/joint_states) and, with root_mode `reference`, carries Bob's root along it.
 #
@@ -11,7 +11,7 @@
 
 std_msgs/Header header          # stamp: simulation time of `step`; frame_id: "world"
 uint32 episode                  # the BobState episode it belongs to; the simulator ignores another episode's
-uint64 step                     # the BobState step from which it applies
+uint64 step                     # the BobState step from which it applies (one the simulator has not reached: stale)
 string skill                    # the policy set's skill name, e.g. "walk", "spinkick"
 string controller               # what drives the skill: "policy:<name>" or "clip_tracking:<clip>"
 bool stand_in                   # true: the skill's own policy is missing and `controller` stands in for it

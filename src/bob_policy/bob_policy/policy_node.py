@@ -95,9 +95,10 @@ class PolicyNode(Node):
                                     initial=self.get_parameter("initial_skill").value or None,
                                     world_strike=world.strike)
         for why in problems:
-            # Published with the first state, when the recorder is surely listening.
             self.manager.reject(f"policy set {pset.name!r}: {why}")
-            self.get_logger().warning(why)
+        # Logged now; published with the first state, when the recorder is surely listening.
+        for e in self.manager.pending:
+            self.get_logger().warning(f"rejected: {e.detail}")
         self.controller = self.manager
         self.pub_reference = self.create_publisher(ReferenceMotion, topics.REFERENCE.name,
                                                    topics.qos(topics.REFERENCE))

@@ -206,9 +206,11 @@ class SimNode(Node):
         self.publish_markers()
 
     def on_reference(self, msg: ReferenceMotion) -> None:
-        if msg.episode != self.sim.episode:
-            # Sent for an episode that is over (a reset crossed it): the policy node resends.
-            self.get_logger().info(f"ignoring the reference for episode {msg.episode} (now {self.sim.episode})")
+        if msg.episode != self.sim.episode or msg.step > self.sim.step_count:
+            # Sent for an episode that is over (a reset crossed it), or by a run before this
+            # simulator started (a step it has not reached): the policy node resends.
+            self.get_logger().info(f"ignoring the reference for episode {msg.episode}, step {msg.step} "
+                                   f"(now episode {self.sim.episode}, step {self.sim.step_count})")
             return
         numbers = (msg.clip_time, msg.yaw, msg.offset.x, msg.offset.y, msg.offset.z)
         try:

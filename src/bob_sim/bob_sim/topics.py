@@ -25,9 +25,10 @@ MARKERS = Topic("/markers", "visualization_msgs/msg/MarkerArray")
 SKILL_SELECT = Topic("/skill_select", "bob_interfaces/msg/SkillSelect", latched=True)
 TASK_GOAL = Topic("/task_goal", "bob_interfaces/msg/TaskGoal", latched=True)
 REFERENCE_JOINT_STATES = Topic("/reference/joint_states", "sensor_msgs/msg/JointState")
-# Not latched: a reference belongs to one episode of one simulator, and a restarted
-# simulator must not be handed the last run's (the policy node resends on every new episode).
-REFERENCE = Topic("/bob/reference", "bob_interfaces/msg/ReferenceMotion")
+# Latched, so a late listener (RViz, a test, a script node) knows the running skill. A
+# restarted simulator is handed the last run's too: it ignores a reference for another
+# episode or for a step it has not reached (the policy node resends on every new episode).
+REFERENCE = Topic("/bob/reference", "bob_interfaces/msg/ReferenceMotion", latched=True)
 
 RESET_SERVICE = "/bob/reset"
 
