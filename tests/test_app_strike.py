@@ -18,7 +18,7 @@ from bob_description.ros_tf import stamp_to_sec
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim import topics
-from bob_sim.bag import bag_summary
+from bob_sim.bag import bag_summary, read_bag
 from bob_sim.envs.reference import ReferenceTrack
 from bob_sim.evaluate import evaluate_bag, write_report
 from bob_sim.placement import Placement
@@ -153,6 +153,13 @@ def test_the_bag_holds_the_run_and_its_skill_references(run):
     assert counts["/bob/state"] == counts["/bob/command"] == steps + 1      # lock-step: nothing lost
     assert counts["/bob/reference"] == 7
     assert counts["/skill_select"] >= 7 and counts["/task_goal"] >= 3
+    # The walk and the `step` skill share a clip: the reference goes on, no jump in its time.
+    refs = [m for _, _, _, m in read_bag(bag, ["/bob/reference"])]
+    i = next(n for n, r in enumerate(refs) if r.skill == "step")
+    walk, step = refs[i - 1], refs[i]
+    assert step.clip == walk.clip and (step.yaw, step.offset) == (walk.yaw, walk.offset)
+    assert step.clip_time - walk.clip_time == pytest.approx(stamp_to_sec(step.header.stamp)
+                                                            - stamp_to_sec(walk.header.stamp))
 
 
 def test_the_evaluation_shows_the_hits_events_and_skill_timeline(run, tmp_path):

@@ -2,7 +2,8 @@
 # in it, and where its root path lies in the world. Published on /bob/reference by
 # the policy node (latched) at the start of every episode and whenever its skill changes. The
 # simulation node draws it as the ghost (TF prefix `reference/`,
-# /reference/joint_states) and, with root_mode `reference`, carries Bob's root along it.
+# /reference/joint_states) and, with root_mode `reference` (or `skill` and hold_root),
+# carries Bob's root along it.
 #
 # The clip's pose at simulation time t (t >= header.stamp):
 #   clip time    c = clip_time + (t - header.stamp)      (looping clips go on cycle after cycle)
@@ -15,6 +16,8 @@ uint64 step                     # the BobState step from which it applies (one t
 string skill                    # the policy set's skill name, e.g. "walk", "spinkick"
 string controller               # what drives the skill: "policy:<name>" or "clip_tracking:<clip>"
 bool stand_in                   # true: the skill's own policy is missing and `controller` stands in for it
+bool hold_root                  # the controller has no balance of its own (clip tracking): a simulator in
+                                # root_mode `skill` carries Bob's root along the reference while it runs
 string clip                     # the reference clip: a shipped clip's name (e.g. "deepmimic/walk") or a .clip.npz path
 float64 clip_time               # s into the clip at header.stamp
 float64 yaw                     # rad about Z: the clip's root path is turned by this ...

@@ -136,9 +136,10 @@ class PolicyNode(Node):
 
     def _publish_reference(self, r) -> None:
         p = r.placement
+        # The clip's time at this message's stamp: a kept placement started earlier.
         msg = ReferenceMotion(episode=r.episode, step=r.step, skill=r.skill, controller=r.controller,
-                              stand_in=r.stand_in, clip=r.clip, clip_time=p.clip_time, yaw=p.yaw,
-                              offset=vector(p.offset))
+                              stand_in=r.stand_in, hold_root=r.hold_root, clip=r.clip,
+                              clip_time=p.clip_time_at(r.time), yaw=p.yaw, offset=vector(p.offset))
         msg.header.stamp = stamp(r.time)
         msg.header.frame_id = "world"
         self.pub_reference.publish(msg)

@@ -271,6 +271,7 @@ class ReferenceChange:
     stand_in: bool
     clip: str
     placement: Placement
+    hold_root: bool = False       # clip tracking: no balance of its own
 
 
 @dataclass
@@ -361,9 +362,11 @@ class SkillManager:
                                               policy_set.switch.velocity_weight)
         self.feet = [list(body_names).index(f) for f in FEET]
         self.current: Optional[str] = None
+        self.handover = False           # a trained skill takes over from a carried stand-in this step
         self.wanted = initial
         self.wanted_since = 0.0
         self.placement = Placement()
+        self.reference: Optional[ReferenceChange] = None      # the last one announced
         self.episode, self.last_step, self.last_time = None, -1, -math.inf
         self.goal: Optional[Goal] = None
         self.goal_from = 0.0
@@ -456,6 +459,10 @@ class SkillManager:
                 self._switch(self.wanted, s, result)
         self.episode, self.last_step, self.last_time = s.episode, s.step, s.time
         c = self.controllers[self.current]
+        if self.handover:
+            # The simulator puts Bob on this reference as it takes the new reference (root_mode
+            # `skill`): act on that state, not on the carried stand-in's pose just measured.
+            s, self.handover = self._on_reference(s), False
         strike = self._strike_input(s) if c.takes_strike else None
         result.targets = c.act(s, self.frame(s.time), self.placement, strike)
         result.events[:0] = self.pending
@@ -532,10 +539,28 @@ class SkillManager:
         self._announce(s, result)
 
     def _announce(self, s: SkillState, result: StepResult) -> None:
+        """SKILL_CHANGED and the new reference. A clip-tracking controller has no balance
+        of its own: the simulator carries its root (hold_root; see sim_node's root_mode
+        `skill` for how a trained skill takes over from one)."""
         r = self.resolved[self.current]
+        held = self.reference is not None and self.reference.hold_root
         result.events.append(Event(EventType.SKILL_CHANGED, self.current))
         result.reference = ReferenceChange(s.episode, s.step, s.time, self.current, r.controller, r.stand_in,
-                                           r.clip, self.placement)
+                                           r.clip, self.placement, hold_root=r.kind == "clip_tracking")
+        self.handover = held and not result.reference.hold_root and s.episode == self.reference.episode
+        self.reference = result.reference
+
+    def _on_reference(self, s: SkillState) -> SkillState:
+        """Bob as the simulator places him on the running reference now (BobSimulator.place_on_reference)."""
+        c, p = self.controllers[self.current], self.placement
+        t = c.track
+        frame = self.frame(s.time)
+        i = c.index(frame)
+        off = t.offset(np.array([frame]))[0]
+        return SkillState(s.episode, s.step, s.time, p.point_to_world(t.root_pos[i] + off),
+                          p.quat_to_world(t.root_quat[i]), p.vector_to_world(t.root_lin_vel[i]),
+                          p.vector_to_world(t.root_ang_vel[i]), t.joint_pos[i], t.joint_vel[i],
+                          p.point_to_world(t.body_pos[i] + off), c.planted[i])
 
     def _strike_input(self, s: SkillState) -> StrikeInput:
         """The target and hit flag a strike policy sees. With no goal for its limb it sees

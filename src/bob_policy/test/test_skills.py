@@ -108,7 +108,12 @@ class Loop:
             self.log += r.log
             if r.reference is not None:
                 self.references.append(r.reference)
+                held = self.sim.root_mode == "reference"
                 self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
+                self.sim.set_root_mode("reference" if r.reference.hold_root else "free")   # root_mode `skill`
+                if held and not r.reference.hold_root:
+                    self.sim.place_on_reference()
+                    self.handed_over = (self.last_state, self.sim.state())
             for e in self.sim.step(r.targets):
                 self.events.append((self.sim.time, e))
                 self.manager.on_event(e.type, e.goal_id, "bob_sim")
@@ -268,3 +273,22 @@ def test_a_policy_that_does_not_load_is_passed_over_with_the_reason(strike_polic
     assert set(controllers) == {"kick"}
     with pytest.raises(PolicySetError, match="no policy set 'no_such_set'"):
         load_policy_set("no_such_set")
+
+
+
+def test_a_clip_tracking_skill_asks_for_its_root_to_be_carried_and_a_policy_does_not(strike_policy):
+    folder, _ = strike_policy
+    pset = PolicySet.from_dict({"name": "mixed", "initial": "walk", "skills": [
+        {"name": "walk", "use": ["clip_tracking:deepmimic/walk"]},
+        {"name": "kick", "use": [str(folder)], "strike": "right_foot"}]})
+    loop = Loop(pset)
+    loop.run(0.3)
+    assert loop.references[-1].hold_root
+    loop.manager.select("kick")
+    loop.run(1.0, until=lambda: loop.manager.current == "kick")
+    assert loop.references[-1].skill == "kick" and not loop.references[-1].hold_root
+    # The policy's first command is for Bob as the simulator places him on its reference.
+    measured, placed = loop.handed_over
+    predicted = loop.manager._on_reference(measured)
+    for field in ("root_pos", "root_quat", "root_lin_vel", "root_ang_vel", "joint_pos", "joint_vel", "body_pos"):
+        np.testing.assert_allclose(getattr(predicted, field), getattr(placed, field), atol=1e-6, err_msg=field)

@@ -122,9 +122,8 @@ IMITATION = App(
     build=_imitation,
 )
 
-def _strike_plan(policy_set: str, initial: str) -> tuple[str, bool]:
-    """(initial skill's reference clip, whether any skill runs a clip-tracking stand-in),
-    resolved as the policy node will resolve them."""
+def _strike_plan(policy_set: str, initial: str) -> str:
+    """The initial skill's reference clip, resolved as the policy node will resolve it."""
     from bob_policy.skills import PolicySetError, load_policy_set, resolve_skill
     pset = load_policy_set(policy_set)
     resolved = {}
@@ -136,15 +135,14 @@ def _strike_plan(policy_set: str, initial: str) -> tuple[str, bool]:
     if not resolved:
         raise ValueError(f"policy set {pset.name!r}: no skill has anything to run")
     first = initial if initial in resolved else pset.initial if pset.initial in resolved else next(iter(resolved))
-    return resolved[first].clip, any(r.kind == "clip_tracking" for r in resolved.values())
+    return resolved[first].clip
 
 
 def _strike(args: dict[str, str]) -> list[NodeSpec]:
-    clip, stand_in = _strike_plan(args["policy_set"], args["initial_skill"])
-    root_mode = args["root_mode"]
-    if root_mode == "auto":
-        # A clip-tracking stand-in has no balance of its own: it needs its root carried.
-        root_mode = "reference" if stand_in else "free"
+    clip = _strike_plan(args["policy_set"], args["initial_skill"])
+    # A clip-tracking stand-in has no balance of its own: its root is carried while it
+    # runs; a trained policy runs in full physics (the simulator's root_mode `skill`).
+    root_mode = "skill" if args["root_mode"] == "auto" else args["root_mode"]
     script = bool(args["script"])
     # Lock-step waits for the policy node, the recorder and the script node: none misses a step.
     nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": root_mode, "reset_mode": "clip",
@@ -166,7 +164,8 @@ STRIKE = App(
         AppArg("policy_set", "strike", "policy set: a name in bob_policy's config/policy_sets/ or a YAML path"),
         AppArg("initial_skill", "", "skill to start with (default: the policy set's `initial`)"),
         AppArg("root_mode", "auto", "free (full physics), reference (root carried on the running skill's "
-                                    "reference), or auto: reference when a skill runs a clip-tracking stand-in"),
+                                    "reference), or auto: carried while a clip-tracking stand-in runs, "
+                                    "free physics while a trained policy does"),
         AppArg("script", "", "scripted run: selections and targets at simulated times (a name in bob_sim's "
                              "config/scripts/, e.g. strike_demo, or a YAML path); empty: none"),
         AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),

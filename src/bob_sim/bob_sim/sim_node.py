@@ -82,7 +82,12 @@ class SimNode(Node):
         config = WorldConfig.load(p("world_config") or None)
         self._pending_events: list[Event] = []
         clip = self._load_clip(p("reference_clip")) if p("reference_clip") else None
-        root_mode = p("root_mode")
+        # root_mode `skill`: free physics or the root carried, as the running skill's
+        # reference says (ReferenceMotion.hold_root): a clip-tracking stand-in has no
+        # balance of its own, a trained policy needs the physics. It starts carried; a
+        # trained skill taking over from a carried one starts on its reference.
+        self.root_per_skill = p("root_mode") == "skill"
+        root_mode = "reference" if self.root_per_skill else p("root_mode")
         if root_mode == "reference" and clip is None:
             self._reject(f"root_mode 'reference' needs a reference clip; using 'free'")
             root_mode = "free"
@@ -219,13 +224,18 @@ class SimNode(Node):
             clip = self._clips.get(msg.clip) or load_clip(resolve_clip(msg.clip))
             placement = Placement(msg.clip_time, stamp_to_sec(msg.header.stamp), msg.yaw,
                                   np.array([msg.offset.x, msg.offset.y, msg.offset.z]))
+            held = self.sim.root_mode == "reference"
             self.sim.set_reference(clip, placement)
+            if self.root_per_skill:
+                self.sim.set_root_mode("reference" if msg.hold_root else "free")
+                if held and not msg.hold_root:
+                    self.sim.place_on_reference()
         except (ValueError, ClipError) as exc:
             self._reject(f"reference {msg.clip!r} for skill {msg.skill!r}: {exc}")
             return
         self._clips[msg.clip] = clip
         self.get_logger().info(f"reference: skill {msg.skill} ({msg.controller}), clip {msg.clip} "
-                               f"from {msg.clip_time:.2f} s at step {msg.step}")
+                               f"from {msg.clip_time:.2f} s at step {msg.step}, root {self.sim.root_mode}")
 
     def on_reset(self, request: ResetSim.Request, response: ResetSim.Response):
         try:

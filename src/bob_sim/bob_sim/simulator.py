@@ -145,6 +145,19 @@ class BobSimulator:
         self.goals.set(self.goals.goal, self.time)
         return Event(EventType.RESET, f"episode {self.episode} ({mode})")
 
+    def place_on_reference(self) -> None:
+        """Put Bob on the placed reference now, root and joints, positions and velocities:
+        reference state initialisation in mid-run. How a trained skill takes over from a
+        stand-in whose root was carried: a policy trained from such starts is at home there,
+        while the carried stand-in's pose is no state physics would have led to."""
+        pose = self.reference_pose()
+        self._set_root(pose)
+        self.data.qpos[self.layout.qpos_idx] = pose.joint_pos
+        self.data.qvel[self.layout.qvel_idx] = pose.joint_vel
+        self.data.ctrl[self.layout.actuator_idx] = pose.joint_pos
+        mujoco.mj_forward(self.model, self.data)
+        self._fallen_reported = False          # a new stretch of full physics: a fall counts again
+
     def _set_root(self, pose: ReferencePose) -> None:
         a, v = self.layout.root_qpos, self.layout.root_qvel
         self.data.qpos[a:a + 3] = pose.root_pos

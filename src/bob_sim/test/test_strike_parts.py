@@ -176,3 +176,17 @@ def test_the_refilled_tf_tree_is_robot_state_publishers():
         assert msg.child_frame_id == "reference/" + child and np.allclose(got, mat, atol=1e-12)
         assert msg.header.frame_id == ("world" if parent == "world" else "reference/" + parent)
         assert msg.header.stamp.sec == 1 and msg.header.stamp.nanosec == 500_000_000
+
+
+def test_placing_bob_on_the_reference_mid_run_hands_over_to_full_physics():
+    walk = load_clip(resolve_clip("walk"))
+    sim = BobSimulator(root_mode="fixed", reference=walk)
+    sim.reset("default")
+    sim.set_reference(walk, Placement(0.5, 0.0, 1.0, np.array([2.0, 0.0, 0.0])))
+    for _ in range(10):
+        sim.step(np.zeros(sim.num_joints))
+    sim.set_root_mode("free")
+    sim.place_on_reference()
+    s, ref = sim.state(), sim.reference_pose()
+    assert np.allclose(s.root_pos, ref.root_pos) and np.allclose(s.joint_pos, ref.joint_pos)
+    assert np.allclose(s.root_lin_vel, ref.root_lin_vel) and np.allclose(s.joint_vel, ref.joint_vel)
