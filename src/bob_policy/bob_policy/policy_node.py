@@ -52,6 +52,9 @@ class PolicyNode(Node):
         self.declare_parameter("world_config", "")
         self.declare_parameter("control_rate", 30.0)
         self.declare_parameter("stats_file", "")
+        # The simulator runs root_mode `skill`: at a handover it puts Bob on the new reference
+        # and sends that state again, and the command waits for it (see on_state).
+        self.declare_parameter("handover", False)
         kind = self.get_parameter("controller").value
         self.dt = 1.0 / float(self.get_parameter("control_rate").value)
         self.manager = None
@@ -162,6 +165,10 @@ class PolicyNode(Node):
                     self.pub_events.publish(event_msg(e, s.time, SOURCE))
                 for line in result.log:
                     self.get_logger().info(line)
+                if result.handover and self.get_parameter("handover").value:
+                    # The state Bob is handed over in comes next (same step): answer that one, so
+                    # lock-step advances only on a command for where Bob really is.
+                    return
                 targets = result.targets
             else:
                 targets = self.controller.act(observation(msg))

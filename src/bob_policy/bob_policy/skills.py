@@ -278,6 +278,9 @@ class ReferenceChange:
 class StepResult:
     targets: np.ndarray
     reference: Optional[ReferenceChange] = None
+    # A trained skill takes over from a carried one: a simulator in root_mode `skill` puts
+    # Bob on the new reference and sends the state again; the command is for that state.
+    handover: bool = False
     events: list = field(default_factory=list)      # bob_sim.tasks.Event
     log: list = field(default_factory=list)         # lines for the node's logger
 
@@ -362,7 +365,6 @@ class SkillManager:
                                               policy_set.switch.velocity_weight)
         self.feet = [list(body_names).index(f) for f in FEET]
         self.current: Optional[str] = None
-        self.handover = False           # a trained skill takes over from a carried stand-in this step
         self.wanted = initial
         self.wanted_since = 0.0
         self.placement = Placement()
@@ -459,10 +461,6 @@ class SkillManager:
                 self._switch(self.wanted, s, result)
         self.episode, self.last_step, self.last_time = s.episode, s.step, s.time
         c = self.controllers[self.current]
-        if self.handover:
-            # The simulator puts Bob on this reference as it takes the new reference (root_mode
-            # `skill`): act on that state, not on the carried stand-in's pose just measured.
-            s, self.handover = self._on_reference(s), False
         strike = self._strike_input(s) if c.takes_strike else None
         result.targets = c.act(s, self.frame(s.time), self.placement, strike)
         result.events[:0] = self.pending
@@ -543,24 +541,13 @@ class SkillManager:
         of its own: the simulator carries its root (hold_root; see sim_node's root_mode
         `skill` for how a trained skill takes over from one)."""
         r = self.resolved[self.current]
-        held = self.reference is not None and self.reference.hold_root
+        # A simulator in root_mode `skill` starts with the root carried.
+        held = self.reference is None or self.reference.hold_root
         result.events.append(Event(EventType.SKILL_CHANGED, self.current))
         result.reference = ReferenceChange(s.episode, s.step, s.time, self.current, r.controller, r.stand_in,
                                            r.clip, self.placement, hold_root=r.kind == "clip_tracking")
-        self.handover = held and not result.reference.hold_root and s.episode == self.reference.episode
+        result.handover = held and not result.reference.hold_root
         self.reference = result.reference
-
-    def _on_reference(self, s: SkillState) -> SkillState:
-        """Bob as the simulator places him on the running reference now (BobSimulator.place_on_reference)."""
-        c, p = self.controllers[self.current], self.placement
-        t = c.track
-        frame = self.frame(s.time)
-        i = c.index(frame)
-        off = t.offset(np.array([frame]))[0]
-        return SkillState(s.episode, s.step, s.time, p.point_to_world(t.root_pos[i] + off),
-                          p.quat_to_world(t.root_quat[i]), p.vector_to_world(t.root_lin_vel[i]),
-                          p.vector_to_world(t.root_ang_vel[i]), t.joint_pos[i], t.joint_vel[i],
-                          p.point_to_world(t.body_pos[i] + off), c.planted[i])
 
     def _strike_input(self, s: SkillState) -> StrikeInput:
         """The target and hit flag a strike policy sees. With no goal for its limb it sees

@@ -84,7 +84,7 @@ class Loop:
         self.manager = SkillManager(pset, self.controllers, self.resolved, DT, self.sim.layout.body_names,
                                     world_strike=self.sim.config.strike)
         self.feet = [self.sim.layout.body_names.index(f) for f in ("right_foot", "left_foot")]
-        self.events, self.references, self.log = [], [], []
+        self.events, self.references, self.log, self.handovers = [], [], [], []
 
     def clip(self, name):
         return self.clips.setdefault(name, load_clip(resolve_clip(name)))
@@ -113,7 +113,10 @@ class Loop:
                 self.sim.set_root_mode("reference" if r.reference.hold_root else "free")   # root_mode `skill`
                 if held and not r.reference.hold_root:
                     self.sim.place_on_reference()
-                    self.handed_over = (self.last_state, self.sim.state())
+            if r.handover:
+                # As the policy node does: the command is for the state Bob was handed over in.
+                self.handovers.append(self.sim.time)
+                r.targets = self.manager.step(self.state()).targets
             for e in self.sim.step(r.targets):
                 self.events.append((self.sim.time, e))
                 self.manager.on_event(e.type, e.goal_id, "bob_sim")
@@ -287,8 +290,4 @@ def test_a_clip_tracking_skill_asks_for_its_root_to_be_carried_and_a_policy_does
     loop.manager.select("kick")
     loop.run(1.0, until=lambda: loop.manager.current == "kick")
     assert loop.references[-1].skill == "kick" and not loop.references[-1].hold_root
-    # The policy's first command is for Bob as the simulator places him on its reference.
-    measured, placed = loop.handed_over
-    predicted = loop.manager._on_reference(measured)
-    for field in ("root_pos", "root_quat", "root_lin_vel", "root_ang_vel", "joint_pos", "joint_vel", "body_pos"):
-        np.testing.assert_allclose(getattr(predicted, field), getattr(placed, field), atol=1e-6, err_msg=field)
+    assert loop.handovers == [loop.references[-1].time]          # the command waited for the handed-over state

@@ -150,7 +150,7 @@ def _strike(args: dict[str, str]) -> list[NodeSpec]:
     nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
                           {"controller": "skills", "policy_set": args["policy_set"],
                            "initial_skill": args["initial_skill"], "world_config": args["world_config"],
-                           "stats_file": args["stats"]}))
+                           "stats_file": args["stats"], "handover": root_mode == "skill"}))
     if script:
         nodes.append(NodeSpec("bob_sim", "script_node", "bob_script", {"script": args["script"]}))
     return nodes

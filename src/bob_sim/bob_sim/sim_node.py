@@ -229,7 +229,10 @@ class SimNode(Node):
             if self.root_per_skill:
                 self.sim.set_root_mode("reference" if msg.hold_root else "free")
                 if held and not msg.hold_root:
+                    # A trained skill takes over from a carried one: Bob on its reference, and
+                    # that state sent again (same step), which the policy node answers.
                     self.sim.place_on_reference()
+                    self.publish_state()
         except (ValueError, ClipError) as exc:
             self._reject(f"reference {msg.clip!r} for skill {msg.skill!r}: {exc}")
             return
