@@ -51,7 +51,12 @@ def realtime(seconds: float, policy_set: str, script: str, tmp: Path) -> dict:
     stats = tmp / "realtime.json"
     watch = _run("realtime", seconds, policy_set, script, stats, commands=True)
     first = min((step for step, _ in watch.commands), default=0)
-    states = [s for s in watch.states if s[0] >= first + 30]  # a second after the controller's first answer
+    # A second after the controller's first answer; each step once (a handover sends a state again).
+    states, seen = [], set()
+    for state in watch.states:
+        if state[0] >= first + 30 and state[0] not in seen:
+            seen.add(state[0])
+            states.append(state)
     if len(states) < 30:
         raise RuntimeError(f"too few states in real time ({len(watch.states)})")
     periods = np.diff([s[1] for s in states]) * 1e3
