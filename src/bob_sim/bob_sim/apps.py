@@ -97,6 +97,7 @@ PLAYBACK = App(
     build=_playback,
 )
 
+
 def _policy_clip(policy: str) -> str:
     """The clip a shipped policy imitates (its checkpoint metadata says)."""
     from bob_policy.library import resolve_policy
@@ -121,6 +122,7 @@ IMITATION = App(
     ),
     build=_imitation,
 )
+
 
 def _strike_plan(policy_set: str, initial: str) -> str:
     """The initial skill's reference clip, resolved as the policy node will resolve it."""
