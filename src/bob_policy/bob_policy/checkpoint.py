@@ -125,3 +125,32 @@ def load_optimizer(optimizer: torch.optim.Optimizer, folder: Path) -> bool:
             state.setdefault(int(i), {})[name] = f.get_tensor(key)
     optimizer.load_state_dict({"state": state, "param_groups": groups})
     return True
+
+
+def warm_start(model: torch.nn.Module, folder: Path, num_obs: int, joint_names: list[str]) -> int:
+    """Initialise `model` from another policy of the same shape that sees a prefix of
+    its observations (an imitation policy under a strike policy: the task's numbers
+    are appended). The extra inputs start with zero weights and unit statistics, so
+    the warm-started policy acts exactly as its source until it learns to use them.
+    Returns the source's observation count."""
+    meta = read_meta(folder)
+    src_obs = meta.get("observation", {}).get("size")
+    if not isinstance(src_obs, int) or src_obs > num_obs:
+        raise CheckpointError(f"{folder}: a policy of {src_obs} observations cannot start one of {num_obs}")
+    check_compatible(meta, src_obs, joint_names, str(folder))
+    tensors = load_weights(folder)
+    own = model.state_dict()
+    for key, value in own.items():
+        src = tensors.get(key)
+        if src is None:
+            raise CheckpointError(f"{folder}: no tensor {key!r}; not a policy of this network")
+        if src.shape == value.shape:
+            own[key] = src
+        elif key in ("normalizer.mean", "normalizer.var") and src.shape == (src_obs,):
+            own[key] = torch.cat([src, value[src_obs:]])
+        elif key.endswith(".0.weight") and src.shape == (value.shape[0], src_obs):
+            own[key] = torch.cat([src, torch.zeros(value.shape[0], num_obs - src_obs)], dim=1)
+        else:
+            raise CheckpointError(f"{folder}: {key} is {tuple(src.shape)}, this network needs {tuple(value.shape)}")
+    model.load_state_dict(own, strict=True)
+    return src_obs

@@ -1,10 +1,13 @@
 """`./bob eval POLICY`: deterministic episodes, measured the way DESIGN.md defines.
 
 Episode k starts on reference frame round(k * F / N) (evenly spread phases, so the
-N episodes differ but every run is the same), the policy acts with its mean,
+N episodes differ but every run is the same; a one-shot strike clip spreads them
+over the frames at least 0.5 s before its strike), the policy acts with its mean,
 and each episode runs `--seconds` or until Bob falls. Reported: tracking error
 in cm (root-relative and global, mean over frames and bodies while alive),
-survival (episodes without a fall), cycles completed; written as JSON (and into
+survival (episodes without a fall), cycles completed, and for a strike policy
+the hit rate over every target whose strike moment came (a looping clip gets a
+new target each cycle; a target left by a fall counts as missed); written as JSON (and into
 the checkpoint's metadata with --record), optionally a video of episode 0.
 """
 from __future__ import annotations
@@ -31,13 +34,16 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
                                      "episode_end_s": seconds + 1})
     env = ImitationEnv(cfg)
     policy = LoadedPolicy(folder, env.num_obs, list(env.layout.joint_names))
-    frames = np.round(np.arange(episodes) * env.ref.num_frames / episodes).astype(int) % max(env.ref.num_frames - 1, 1)
+    span = env.ref.num_frames
+    if env.strike is not None and not env.ref.loop:
+        span = env.strike.latest_start() + 1     # a one-shot strike: every episode meets its target
+    frames = np.round(np.arange(episodes) * span / episodes).astype(int) % max(env.ref.num_frames - 1, 1)
     obs = env.reset_at(frames)
     steps = int(round(seconds / env.world.control_dt))
     alive = np.ones(episodes, dtype=bool)
     fell_at = np.full(episodes, np.nan)
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
-    hit = np.zeros(episodes, dtype=bool)
+    hits, misses = np.zeros(episodes, dtype=int), np.zeros(episodes, dtype=int)   # per target, see StrikeTask
     images = []
     renderer = _renderer(env) if video else None
     for t in range(steps):
@@ -46,14 +52,19 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         err_local += np.where(alive, e["root_relative"], 0.0)
         err_global += np.where(alive, e["global"], 0.0)
         count += alive
-        hit |= alive & info["hit"]
         newly = alive & (info["fell"] | info["nan"])
+        if env.strike is not None:
+            hits += alive & info["hit"]
+            # A target replaced unhit is a miss, and so is the one a fall leaves.
+            misses += alive & (info["missed"] | (newly & ~env.strike.hit))
         fell_at[newly] = (t + 1) * env.world.control_dt
         alive &= ~newly
         if not env.ref.loop and (env.frame >= env.ref.num_frames - 1).all():
             break       # a one-shot clip ends; its end is not a fall
         if renderer is not None:
             images.append(_frame(env, renderer))
+    if env.strike is not None:
+        misses += alive & env.strike.pending_missed(env.frame)   # its moment came, no hit yet
     env.close()
     n_cycles = (steps * env.world.control_dt) / (env.ref.num_frames * env.world.control_dt)
     survived = int(np.sum(np.isnan(fell_at)))
@@ -67,7 +78,9 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     }
     if env.strike is not None:
         c = env.strike.cfg
-        result["strike"] = {"hit_rate": float(hit.mean()), "hits": int(hit.sum()), "targets": episodes,
+        targets = int(hits.sum() + misses.sum())
+        result["strike"] = {"hit_rate": float(hits.sum() / max(targets, 1)), "hits": int(hits.sum()),
+                            "targets": targets,
                             "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
                             "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed}
     if video and images:

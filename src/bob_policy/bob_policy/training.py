@@ -5,6 +5,10 @@ A config (YAML) has three sections: `env` (bob_sim.envs ImitationConfig), `ppo`
 screen and to TensorBoard (`<out>/tb`); a checkpoint is written every
 `checkpoint_every` iterations and at the end, and `--resume` continues from
 the last one (samples, wall-clock, learning rate and the curriculum carry on).
+`--init POLICY` starts a new run from another policy's weights instead of from
+random ones: a strike policy from the imitation policy of its clip, whose
+observations are a prefix of its own (training a strike from scratch lets the
+policy trade tracking for the task early and never recover it).
 """
 from __future__ import annotations
 
@@ -23,7 +27,8 @@ import yaml
 from bob_sim.config import from_mapping
 from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 
-from .checkpoint import CheckpointError, check_compatible, load_into, load_optimizer, read_meta, save_checkpoint
+from .checkpoint import (CheckpointError, check_compatible, load_into, load_optimizer, read_meta, save_checkpoint,
+                         warm_start)
 from .ppo.algorithm import PPO, PPOConfig
 from .ppo.networks import ActorCritic
 from .ppo.storage import RolloutStorage
@@ -36,6 +41,7 @@ class RunConfig:
     seed: int = 0
     checkpoint_every: int = 20       # iterations
     torch_threads: int = 2
+    physics_threads: int = 0         # 0: one per core; 1 each when two runs share the machine
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunConfig":
@@ -78,20 +84,24 @@ def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
 
 
 class Trainer:
-    def __init__(self, cfg: TrainConfig, out: Path, resume: bool = False):
+    def __init__(self, cfg: TrainConfig, out: Path, resume: bool = False, init: Optional[Path] = None):
         self.cfg, self.out = cfg, Path(out)
         torch.manual_seed(cfg.run.seed)
         np.random.seed(cfg.run.seed)
         torch.set_num_threads(cfg.run.torch_threads)
-        self.env = ImitationEnv(cfg.env)
+        self.env = ImitationEnv(cfg.env, nthread=cfg.run.physics_threads or None)
         p = cfg.ppo
         self.model = ActorCritic(self.env.num_obs, self.env.num_actions, p.actor_hidden, p.critic_hidden, p.init_std)
         self.ppo = PPO(self.model, p)
         self.storage = RolloutStorage(p.steps_per_env, self.env.num_envs, self.env.num_obs, self.env.num_actions)
         self.samples, self.iterations, self.wall = 0, 0, 0.0
         self.history: list[dict] = []
+        self.init = str(init) if init else None
         if resume:
             self._resume()
+        elif init is not None:
+            n = warm_start(self.model, init, self.env.num_obs, list(self.env.layout.joint_names))
+            print(f"[train] warm start from {init} ({n} of {self.env.num_obs} observations)", flush=True)
         from torch.utils.tensorboard import SummaryWriter
         self.tb = SummaryWriter(str(self.out / "tb"))
 
@@ -103,6 +113,7 @@ class Trainer:
         load_optimizer(self.ppo.optimizer, folder)
         t = meta["training"]
         self.samples, self.iterations, self.wall = int(t["samples"]), int(t["iterations"]), float(t["wall_s"])
+        self.init = t.get("init")
         self.ppo.learning_rate = float(t.get("learning_rate", self.ppo.learning_rate))
         self.env.samples = self.samples
         self.history = t.get("history", [])
@@ -112,6 +123,7 @@ class Trainer:
         meta = policy_metadata(self.cfg, self.env)
         meta["training"] = {"samples": self.samples, "iterations": self.iterations, "wall_s": round(self.wall, 1),
                             "seed": self.cfg.run.seed, "command": command, "learning_rate": self.ppo.learning_rate,
+                            "init": self.init,
                             "machine": f"{torch.get_num_threads()} torch threads, {self.env.world.nthread} physics threads",
                             "history": self.history[-200:]}
         meta["metrics"] = {"training": self.history[-1] if self.history else {}}
@@ -120,7 +132,7 @@ class Trainer:
     def train(self, command: str) -> Path:
         cfg, env, model = self.cfg, self.env, self.model
         obs = torch.as_tensor(env.reset(), dtype=torch.float32)
-        if self.samples == 0:
+        if self.samples == 0 and self.init is None:
             model.normalizer.update(obs)
         ep_len = np.zeros(env.num_envs)
         start = time.monotonic() - self.wall
@@ -128,6 +140,7 @@ class Trainer:
         while self.samples < cfg.run.max_samples and self.wall < cfg.run.max_wall_s:
             t0 = time.monotonic()
             rewards, track, falls, ended_len, terms = [], [], 0, [], {}
+            hits = misses = 0
             with torch.no_grad():
                 for _ in range(cfg.ppo.steps_per_env):
                     action, log_prob, value = model.act(obs)
@@ -140,6 +153,8 @@ class Trainer:
                     rewards.append(reward.mean())
                     track.append(info["tracking_error"]["root_relative"].mean())
                     falls += int(info["fell"].sum())
+                    hits += int(info["hit"].sum())
+                    misses += int(info["missed"].sum() + info["target_open"].sum())
                     ep_len += 1
                     ended_len += ep_len[done].tolist()
                     ep_len[done] = 0
@@ -164,6 +179,7 @@ class Trainer:
                    "falls": falls, "tracking_error_cm": round(float(np.mean(track)) * 100, 2),
                    "max_episode_s": round(env.max_episode_steps() * env.world.control_dt, 2),
                    "nan_resets": env.nan_resets,
+                   "hit_rate": round(hits / (hits + misses), 3) if env.strike is not None and hits + misses else None,
                    "collect_s": round(collect, 2), **{k: round(v, 4) for k, v in stats.items()}}
             self.history.append(row)
             for k, v in row.items():
@@ -178,7 +194,8 @@ class Trainer:
                       f"{frac * 100:5.1f} %  {row['samples_per_s']:7.0f} samples/s  reward {row['reward']:.3f}  "
                       f"track {row['tracking_error_cm']:5.2f} cm  falls {falls:4d}  "
                       f"ep {row['episode_len_s'] or 0:5.2f}/{row['max_episode_s']:5.2f} s  "
-                      f"lr {stats['learning_rate']:.1e}  std {stats['action_std']:.3f}", flush=True)
+                      f"lr {stats['learning_rate']:.1e}  std {stats['action_std']:.3f}"
+                      + (f"  hits {row['hit_rate']:.2f}" if row["hit_rate"] is not None else ""), flush=True)
             if self.iterations % cfg.run.checkpoint_every == 0:
                 self.save(command)
         path = self.save(command)
@@ -195,9 +212,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("config", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="run folder (default: runs/train/<name>)")
     parser.add_argument("--resume", action="store_true", help="continue from <out>/latest")
+    parser.add_argument("--init", type=Path, default=None,
+                        help="start from this policy's weights (its observations a prefix of this run's)")
     parser.add_argument("--max-samples", type=float, default=None)
     parser.add_argument("--max-wall-s", type=float, default=None)
     parser.add_argument("--num-envs", type=int, default=None)
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch and physics threads (default: the config's; 1 when two runs share 2 cores)")
     args = parser.parse_args(argv)
     try:
         cfg = TrainConfig.load(args.config)
@@ -210,6 +231,8 @@ def main(argv: Optional[list[str]] = None) -> int:
         cfg.run.max_wall_s = args.max_wall_s
     if args.num_envs is not None:
         cfg.env.num_envs = args.num_envs
+    if args.threads is not None:
+        cfg.run.torch_threads = cfg.run.physics_threads = args.threads
     out = args.out or Path("runs") / "train" / cfg.name
     if (out / "latest").exists() and not args.resume:
         print(f"bob train: {out} already has a checkpoint; pass --resume or choose --out", file=sys.stderr)
@@ -218,7 +241,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     import signal
     signal.signal(signal.SIGTERM, _interrupt)     # a session or job manager stopping us: save, then exit
     try:
-        trainer = Trainer(cfg, out, resume=args.resume)
+        trainer = Trainer(cfg, out, resume=args.resume, init=None if args.resume else args.init)
     except CheckpointError as exc:
         print(f"bob train: {exc}", file=sys.stderr)
         return 2

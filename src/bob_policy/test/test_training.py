@@ -99,3 +99,45 @@ def test_normalizer_matches_numpy_statistics():
         norm.update(torch.from_numpy(chunk))
     np.testing.assert_allclose(norm.mean.numpy(), data.mean(0), rtol=1e-4)
     np.testing.assert_allclose(norm.var.numpy(), data.var(0), rtol=1e-3)
+
+
+def test_a_strike_policy_warm_started_from_imitation_acts_like_it(tiny_run, tmp_path):
+    _, out = tiny_run
+    from bob_policy.checkpoint import warm_start
+    meta = read_meta(out / "latest")
+    n, joints = meta["observation"]["size"], meta["action"]["joint_names"]
+    source = ActorCritic(n, 28, (32, 32), (32, 32))
+    load_into(source, out / "latest")
+    target = ActorCritic(n + 4, 28, (32, 32), (32, 32))
+    assert warm_start(target, out / "latest", n + 4, joints) == n
+    obs = torch.randn(5, n)
+    extra = torch.cat([obs, torch.randn(5, 4)], dim=1)
+    with torch.no_grad():
+        assert torch.allclose(target.act(extra, deterministic=True), source.act(obs, deterministic=True))
+        assert torch.allclose(target.value(extra), source.value(obs))
+    with pytest.raises(CheckpointError, match="cannot start"):
+        warm_start(ActorCritic(n - 1, 28, (32, 32), (32, 32)), out / "latest", n - 1, joints)
+    with pytest.raises(CheckpointError, match="needs"):
+        warm_start(ActorCritic(n + 4, 28, (64, 64), (32, 32)), out / "latest", n + 4, joints)
+
+
+def test_a_strike_evaluation_counts_every_target_once(tmp_path):
+    """Looping clip: one target per kick, so 2.6 s episodes resolve one to three
+    targets each, every one a hit or a miss."""
+    from bob_policy.checkpoint import save_checkpoint
+    from bob_policy.training import policy_metadata
+    from bob_sim.envs.imitation import ImitationEnv
+    config = tmp_path / "strike.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "tiny_strike", "env": {"clip": "deepmimic/spinkick", "num_envs": 2, "action_scale": 0.2,
+                                       "strike": {"distance": [0.45, 0.75], "bearing": 2.64}},
+        "ppo": {"actor_hidden": [16], "critic_hidden": [16]}, "run": {"seed": 3}}))
+    cfg = TrainConfig.load(config)
+    env = ImitationEnv(cfg.env)
+    folder = save_checkpoint(tmp_path / "policy", ActorCritic(env.num_obs, 28, (16,), (16,)), policy_metadata(cfg, env))
+    env.close()
+    result = evaluate(folder, episodes=6, seconds=2.6)
+    s = result["strike"]
+    assert 6 <= s["targets"] <= 18 and 0 <= s["hits"] <= s["targets"]
+    assert s["hit_rate"] == pytest.approx(s["hits"] / s["targets"])
+    assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included

@@ -86,3 +86,28 @@ def test_strike_targets_sit_where_the_reference_kicks_and_hits_are_rewarded():
         assert 0 < hits.sum() < 16
     finally:
         env.close()
+
+
+def test_a_looping_strike_gets_a_new_target_every_cycle_and_counts_misses():
+    cfg = ImitationConfig.from_dict({
+        "clip": "spinkick", "num_envs": 8, "seed": 2, "episode_start_s": 20, "episode_end_s": 20,
+        "strike": {"distance": [0.45, 0.75], "bearing": 2.64, "height": [1.3, 1.4], "respawn_after_s": 0.3,
+                   "weight": 0.3, "weight_ramp_samples": 1000}})
+    env = ImitationEnv(cfg)
+    try:
+        env.reset_at(np.zeros(8, dtype=int))
+        first_strike, first_target = env.strike.strike_at.copy(), env.strike.target.copy()
+        assert np.all(first_strike == env.strike.strike_frame)
+        assert env.strike.weight(0) == 0.0 and env.strike.weight(500) == pytest.approx(0.15)
+        hit, missed = np.zeros(8, int), np.zeros(8, int)
+        for _ in range(2 * env.ref.num_frames):
+            _, _, _, info = env.step(np.zeros((8, 28)), auto_reset=False)
+            hit += info["hit"]
+            missed += info["missed"]
+        # Two cycles: two strikes resolved per world, each a hit or a miss, and the
+        # third target waits one cycle further on, somewhere else.
+        assert np.all(hit + missed == 2)
+        assert np.all(env.strike.strike_at == first_strike + 2 * env.ref.num_frames)
+        assert not np.allclose(env.strike.target, first_target)
+    finally:
+        env.close()

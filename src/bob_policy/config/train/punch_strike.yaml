@@ -1,4 +1,7 @@
-# Punch that strikes a target with the right hand. ./bob train src/bob_policy/config/train/punch_strike.yaml
+# Punch that strikes a target with the right hand, from scratch:
+# ./bob train src/bob_policy/config/train/punch_strike.yaml
+# DeepMimic's punch is one-shot (2.1 s), so every episode is one punch at one target;
+# the task's share of the reward ramps in once the imitation has been learned.
 name: punch_strike
 env:
   clip: deepmimic/punch
@@ -19,11 +22,12 @@ env:
     radius: 0.2
     min_speed: 1.5
     weight: 0.3
+    weight_ramp_samples: 3.0e6   # imitation first: a strike learned from scratch trades tracking away
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5
   num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
-  gamma: 0.99              # DeepMimic: 0.99 for tasks
+  gamma: 0.95              # the punch lands within 1 s of any start; the task reward is dense
   lam: 0.95
   learning_rate: 3.0e-4
   desired_kl: 0.01
@@ -31,7 +35,7 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 60.0e6
+  max_samples: 20.0e6
   max_wall_s: 14400
   seed: 1
   checkpoint_every: 10

@@ -75,9 +75,9 @@ class ImitationConfig:
 
 
 class ImitationEnv:
-    def __init__(self, config: ImitationConfig, world: Optional[WorldConfig] = None):
+    def __init__(self, config: ImitationConfig, world: Optional[WorldConfig] = None, nthread: Optional[int] = None):
         self.cfg = config
-        self.world = BatchWorld(config.num_envs, world)
+        self.world = BatchWorld(config.num_envs, world, nthread=nthread)
         w = self.world
         self.layout = w.layout
         self.num_envs = config.num_envs
@@ -130,9 +130,11 @@ class ImitationEnv:
         if self.strike is not None:
             s = self.world.sensor_layout
             sens = self.world.sensors
-            task, hit = self.strike.update(sens[:, s.body_pos], sens[:, s.body_quat], sens[:, s.body_linvel])
+            task, hit = self.strike.update(sens[:, s.body_pos], sens[:, s.body_quat], sens[:, s.body_linvel],
+                                           self.frame)
             terms["strike"] = task
-            reward = (1 - self.cfg.strike.weight) * reward + self.cfg.strike.weight * task
+            wt = self.strike.weight(self.samples)
+            reward = (1 - wt) * reward + wt * task
         nan = ~np.all(np.isfinite(self.world.state), axis=1) | bad_action
         fell = self.fallen() & ~nan
         time_up = self.steps >= self.max_episode_steps()
@@ -140,8 +142,14 @@ class ImitationEnv:
             time_up |= self.frame >= self.ref.num_frames - 1
         done = fell | nan | time_up
         reward = np.where(nan, 0.0, reward)
+        # Strike outcomes: `missed`, a looping clip's target replaced unhit; `open`, an
+        # episode ending on a target whose moment had come, unhit (its reset hides it).
+        missed = open_ = np.zeros(self.num_envs, bool)
+        if self.strike is not None:
+            missed = self.strike.advance(self.frame)
+            open_ = done & self.strike.pending_missed(self.frame)
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan, "nan": nan,
-                "tracking_error": self.tracking_error(), "hit": hit}
+                "tracking_error": self.tracking_error(), "hit": hit, "missed": missed, "target_open": open_}
         if nan.any():
             self.nan_resets += int(nan.sum())
         ended = np.flatnonzero(done)

@@ -1,11 +1,14 @@
 """Strike a target while imitating (the original work's strike task), in bulk.
 
-Each episode draws a target where the reference motion strikes: around the
-reference pelvis at the clip's strike frame (by default the frame where the limb
-moves fastest), at a distance, a bearing (relative to the reference heading at
-the cycle's start, plus `bearing`, within +-`angle`) and a height drawn from the
-config. The policy sees the target in its heading frame and whether it has been
-hit, so it learns to bend the motion to where the target is. A hit: a point of the named limb inside the
+Every strike of the reference gets its own target: around the reference pelvis
+at the clip's strike frame (by default the frame where the limb moves fastest),
+at a distance, a bearing (relative to the reference heading at the cycle's
+start, plus `bearing`, within +-`angle`) and a height drawn from the config. A
+looping clip's target is replaced `respawn_after_s` after the strike it was for,
+hit or missed, so a long episode trains (and an evaluation counts) one target per
+cycle rather than one per episode. The policy sees the target in its heading
+frame and whether it has been hit, so it learns to bend the motion to where the
+target is. A hit: a point of the named limb inside the
 target sphere while that limb body moves toward the centre at `min_speed` or
 more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
@@ -34,6 +37,8 @@ class StrikeConfig:
     min_speed: float = 1.5                # m/s toward the centre
     reward_scale: float = 4.0
     weight: float = 0.3                   # task share of the reward; imitation gets 1 - weight
+    weight_ramp_samples: float = 0.0      # task share grows 0 -> weight over this many samples
+    respawn_after_s: float = 0.3          # a looping clip's next target appears this long after a strike
 
 
 def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray]:
@@ -71,18 +76,52 @@ class StrikeTask:
         limb = layout.body_names.index(cfg.limb)
         speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
         self.strike_frame = int(np.argmax(speed[:ref.num_frames])) if cfg.strike_frame < 0 else cfg.strike_frame
+        self.respawn_frames = int(round(cfg.respawn_after_s / ref.dt))
         self.target = np.zeros((num_envs, 3))
         self.hit = np.zeros(num_envs, dtype=bool)
+        self.strike_at = np.zeros(num_envs, dtype=np.int64)   # absolute reference frame of each target's strike
         self.obs_size = 4
+
+    def weight(self, samples: float) -> float:
+        c = self.cfg
+        return c.weight * min(1.0, samples / c.weight_ramp_samples) if c.weight_ramp_samples > 0 else c.weight
 
     def reset(self, idx: np.ndarray, frames: np.ndarray) -> None:
         """New targets for worlds `idx` that (re)start on reference `frames`: at the
         next strike of the reference from there."""
-        c, ref = self.cfg, self.ref
+        ref = self.ref
         i, _ = ref.index(frames)
-        strike = frames - i + self.strike_frame + np.where(i > self.strike_frame, ref.num_frames, 0)
-        if not ref.loop:
+        if ref.loop:
+            strike = frames - i + self.strike_frame + np.where(i > self.strike_frame, ref.num_frames, 0)
+        else:
             strike = np.full_like(frames, self.strike_frame)
+        self._draw(idx, strike)
+
+    def advance(self, frames: np.ndarray) -> np.ndarray:
+        """After a step to absolute reference `frames`: replace the targets whose strike
+        is `respawn_after_s` past (looping clips only). Returns the worlds whose target
+        was replaced without having been hit (a miss)."""
+        if not self.ref.loop:
+            return np.zeros(self.n, dtype=bool)
+        expired = frames > self.strike_at + self.respawn_frames
+        missed = expired & ~self.hit
+        idx = np.flatnonzero(expired)
+        if idx.size:
+            self._draw(idx, self.strike_at[idx] + self.ref.num_frames)
+        return missed
+
+    def pending_missed(self, frames: np.ndarray) -> np.ndarray:
+        """Targets not hit whose strike moment has come (what an evaluation that stops
+        now counts as missed)."""
+        return ~self.hit & (frames >= self.strike_at)
+
+    def latest_start(self) -> int:
+        """The last reference frame an evaluation episode of a one-shot clip may start
+        on and still meet its target (0.5 s before the strike)."""
+        return max(self.strike_frame - int(round(0.5 / self.ref.dt)), 0)
+
+    def _draw(self, idx: np.ndarray, strike: np.ndarray) -> None:
+        c, ref = self.cfg, self.ref
         k, _ = ref.index(strike)
         anchor = ref.root_pos[k] + ref.offset(strike)
         cycle_start = ref.root_quat[np.zeros_like(k)]
@@ -92,9 +131,13 @@ class StrikeTask:
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
         self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
         self.hit[idx] = False
+        self.strike_at[idx] = strike
 
-    def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray):
-        """(task reward, newly hit) for every world after a control step."""
+    def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray, frames: np.ndarray):
+        """(task reward, newly hit) for every world after a control step to absolute
+        reference `frames`. A target whose moment has gone by unhit (a one-shot clip
+        started after its strike, or one that was missed) pays nothing, so nothing is
+        gained by reaching for it afterwards."""
         c = self.cfg
         n = body_pos.shape[0]
         q = body_quat[:, self.point_body]
@@ -106,9 +149,11 @@ class StrikeTask:
         direction = to_target[np.arange(n), closest] / np.maximum(d, 1e-6)[:, None]
         vel = body_linvel[:, self.point_body][np.arange(n), closest]
         speed = (vel * direction).sum(1)
-        new_hit = ~self.hit & (d <= c.radius) & (speed >= c.min_speed)
+        gone = frames > self.strike_at + self.respawn_frames
+        new_hit = ~self.hit & ~gone & (d <= c.radius) & (speed >= c.min_speed)
         self.hit |= new_hit
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(d - c.radius, 0.0) ** 2))
+        reward = np.where(gone & ~self.hit, 0.0, reward)
         return reward, new_hit
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
