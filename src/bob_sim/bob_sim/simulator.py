@@ -183,17 +183,23 @@ class BobSimulator:
         arr = self.validate_command(targets)
         lo, hi = self.layout.joint_range.T
         self.data.ctrl[self.layout.actuator_idx] = np.clip(arr, lo, hi)
-        if self.root_mode == "free":
+        events: list[Event] = []
+        if self.root_mode == "free" and self.goals.goal is None:
             mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         else:
+            # Goals are judged every physics step: a kicking foot moves 35 cm in one
+            # control step, enough to pass through a 20 cm target unseen at 30 Hz.
             dt = self.model.opt.timestep
             for _ in range(self.substeps):
-                self._hold_root(self.data.time + dt)
+                if self.root_mode != "free":
+                    self._hold_root(self.data.time + dt)
                 mujoco.mj_step(self.model, self.data)
-            self._hold_root(self.data.time)
-            mujoco.mj_forward(self.model, self.data)
+                if self.goals.goal is not None:
+                    events += self.goals.update(self.data, self.data.time)
+            if self.root_mode != "free":
+                self._hold_root(self.data.time)
+                mujoco.mj_forward(self.model, self.data)
         self.step_count += 1
-        events = self.goals.update(self.data, self.time)
         if self.fallen() and not self._fallen_reported:
             self._fallen_reported = True
             events.append(Event(EventType.FALL, "a body other than the feet touched the floor",

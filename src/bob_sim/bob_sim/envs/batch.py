@@ -112,6 +112,11 @@ class BatchWorld:
         self.state[:] = self._state_out[:, -1]
         self.sensors[:] = self._sensor_out[:, -1]
 
+    @property
+    def substep_sensors(self) -> np.ndarray:
+        """(N, substeps, nsensordata): the sensors after each physics step of the last control step."""
+        return self._sensor_out
+
     def set_pose(self, i: int, qpos: np.ndarray, qvel: np.ndarray, ctrl: Optional[np.ndarray] = None) -> None:
         """Put world i into a pose (full qpos/qvel), recomputing its sensors."""
         d = self._scratch

@@ -129,9 +129,9 @@ class ImitationEnv:
         hit = np.zeros(self.num_envs, dtype=bool)
         if self.strike is not None:
             s = self.world.sensor_layout
-            sens = self.world.sensors
-            task, hit = self.strike.update(sens[:, s.body_pos], sens[:, s.body_quat], sens[:, s.body_linvel],
-                                           self.frame)
+            sens = self.world.substep_sensors
+            task, hit = self.strike.update(sens[:, :, s.body_pos], sens[:, :, s.body_quat],
+                                           sens[:, :, s.body_linvel], self.frame)
             terms["strike"] = task
             wt = self.strike.weight(self.samples)
             reward = (1 - wt) * reward + wt * task

@@ -135,10 +135,30 @@ class StrikeTask:
 
     def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray, frames: np.ndarray):
         """(task reward, newly hit) for every world after a control step to absolute
-        reference `frames`. A target whose moment has gone by unhit (a one-shot clip
-        started after its strike, or one that was missed) pays nothing, so nothing is
-        gained by reaching for it afterwards."""
+        reference `frames`. The body arrays are (N, B, ...) after the step, or
+        (N, S, B, ...) after each of its S physics steps: hits are judged at every
+        physics step, since a kicking foot crosses a 20 cm target in one control step.
+        A target whose moment has gone by unhit (a one-shot clip started after its
+        strike, or one that was missed) pays nothing, so nothing is gained by
+        reaching for it afterwards."""
         c = self.cfg
+        if body_pos.ndim == 3:
+            body_pos, body_quat, body_linvel = body_pos[:, None], body_quat[:, None], body_linvel[:, None]
+        gone = frames > self.strike_at + self.respawn_frames
+        new_hit = np.zeros(self.n, dtype=bool)
+        nearest = np.full(self.n, np.inf)          # over the physics steps: a sweep past the target counts
+        for s in range(body_pos.shape[1]):
+            d, speed = self._closest(body_pos[:, s], body_quat[:, s], body_linvel[:, s])
+            new_hit |= ~self.hit & ~gone & (d <= c.radius) & (speed >= c.min_speed)
+            nearest = np.minimum(nearest, d)
+        self.hit |= new_hit
+        reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
+        reward = np.where(gone & ~self.hit, 0.0, reward)
+        return reward, new_hit
+
+    def _closest(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray):
+        """Distance of each world's limb point nearest the target centre, and that
+        point's body speed toward the centre."""
         n = body_pos.shape[0]
         q = body_quat[:, self.point_body]
         pts = body_pos[:, self.point_body] + quat_rotate(q, np.broadcast_to(self.point_local, q.shape[:-1] + (3,)))
@@ -148,13 +168,7 @@ class StrikeTask:
         d = dist[np.arange(n), closest]
         direction = to_target[np.arange(n), closest] / np.maximum(d, 1e-6)[:, None]
         vel = body_linvel[:, self.point_body][np.arange(n), closest]
-        speed = (vel * direction).sum(1)
-        gone = frames > self.strike_at + self.respawn_frames
-        new_hit = ~self.hit & ~gone & (d <= c.radius) & (speed >= c.min_speed)
-        self.hit |= new_hit
-        reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(d - c.radius, 0.0) ** 2))
-        reward = np.where(gone & ~self.hit, 0.0, reward)
-        return reward, new_hit
+        return d, (vel * direction).sum(1)
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
         inv = yaw_quat(-heading(root_quat))
