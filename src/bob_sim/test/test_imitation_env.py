@@ -111,3 +111,12 @@ def test_a_looping_strike_gets_a_new_target_every_cycle_and_counts_misses():
         assert not np.allclose(env.strike.target, first_target)
     finally:
         env.close()
+
+
+def test_the_yaw_rotation_shortcut_matches_the_quaternion_rotation():
+    from bob_sim.envs.rotations import quat_rotate, rotate_yaw, yaw_quat
+    rng = np.random.default_rng(4)
+    yaw, v = rng.uniform(-4, 4, 16), rng.normal(size=(16, 5, 3))
+    q = np.broadcast_to(yaw_quat(yaw)[:, None, :], (16, 5, 4))
+    np.testing.assert_allclose(rotate_yaw(yaw, v), quat_rotate(q, v), atol=1e-12)
+    np.testing.assert_allclose(rotate_yaw(yaw, v[:, 0]), quat_rotate(yaw_quat(yaw), v[:, 0]), atol=1e-12)

@@ -27,7 +27,7 @@ from ..world import WorldConfig
 from .batch import BatchWorld
 from .observations import ObservationBuilder
 from .reference import ReferenceTrack
-from .rotations import heading, quat_angle, quat_conj, quat_mul, quat_rotate, yaw_quat
+from .rotations import heading, quat_angle, quat_conj, quat_mul, quat_rotate, rotate_yaw
 from .strike import StrikeConfig, StrikeTask
 
 # DeepMimic's per-joint weights of the pose and velocity terms (humanoid3d/bob.txt "DiffWeight").
@@ -124,7 +124,12 @@ class ImitationEnv:
         self.steps += 1
         self.samples += self.num_envs
 
-        terms = self.reward_terms()
+        # Bob's and the reference's state, and both in the heading frame, once per step:
+        # the reward terms and the tracking error share them.
+        cur, ref = self._current(), self._reference()
+        cur["local"] = self._root_relative(cur["body_pos"], cur["root_pos"], cur["root_quat"])
+        ref["local"] = self._root_relative(ref["body_pos"], ref["root_pos"], ref["root_quat"])
+        terms = self.reward_terms(cur, ref)
         reward = sum(self.cfg.reward.weights[k] * v for k, v in terms.items())
         hit = np.zeros(self.num_envs, dtype=bool)
         if self.strike is not None:
@@ -149,7 +154,7 @@ class ImitationEnv:
             missed = self.strike.advance(self.frame)
             open_ = done & self.strike.pending_missed(self.frame)
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan, "nan": nan,
-                "tracking_error": self.tracking_error(), "hit": hit, "missed": missed, "target_open": open_}
+                "tracking_error": self.tracking_error(cur, ref), "hit": hit, "missed": missed, "target_open": open_}
         if nan.any():
             self.nan_resets += int(nan.sum())
         ended = np.flatnonzero(done)
@@ -214,16 +219,15 @@ class ImitationEnv:
                     root_ang_vel=r.root_ang_vel[i], joint_pos=r.joint_pos[i], joint_vel=r.joint_vel[i],
                     body_pos=r.body_pos[i] + off[:, None, :], com_vel=r.com_vel[i])
 
-    def reward_terms(self) -> dict[str, np.ndarray]:
-        cur, ref = self._current(), self._reference()
+    def reward_terms(self, cur: dict, ref: dict) -> dict[str, np.ndarray]:
+        """DeepMimic's terms from `_current()` and `_reference()` (with "local": the
+        bodies in the heading frame)."""
         sc = self.cfg.reward.scales
         w = self.joint_w / self.joint_w.sum()
         root_rot_err = quat_angle(quat_mul(cur["root_quat"], quat_conj(ref["root_quat"]))) ** 2
         pose_err = ((cur["joint_pos"] - ref["joint_pos"]) ** 2 * w).sum(1) * 3 + root_rot_err
         vel_err = ((cur["joint_vel"] - ref["joint_vel"]) ** 2 * w).sum(1) * 3
-        ee_err = ((self._root_relative(cur["body_pos"][:, self.ee_idx], cur["root_pos"], cur["root_quat"])
-                   - self._root_relative(ref["body_pos"][:, self.ee_idx], ref["root_pos"], ref["root_quat"]))
-                  ** 2).sum((1, 2))
+        ee_err = ((cur["local"][:, self.ee_idx] - ref["local"][:, self.ee_idx]) ** 2).sum((1, 2))
         root_err = (((cur["root_pos"] - ref["root_pos"]) ** 2).sum(1) + 0.1 * root_rot_err
                     + 0.01 * ((cur["root_lin_vel"] - ref["root_lin_vel"]) ** 2).sum(1)
                     + 0.001 * ((cur["root_ang_vel"] - ref["root_ang_vel"]) ** 2).sum(1))
@@ -235,17 +239,12 @@ class ImitationEnv:
     @staticmethod
     def _root_relative(points: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
         """Points in the root's heading frame (yaw removed), origin at the root."""
-        inv = yaw_quat(-heading(root_quat))[:, None, :]
-        rel = points - root_pos[:, None, :]
-        return quat_rotate(np.broadcast_to(inv, rel.shape[:-1] + (4,)), rel)
+        return rotate_yaw(-heading(root_quat), points - root_pos[:, None, :])
 
-    def tracking_error(self) -> dict[str, np.ndarray]:
+    def tracking_error(self, cur: dict, ref: dict) -> dict[str, np.ndarray]:
         """Mean body-position error per world (m): global and root-relative (DESIGN.md's measure)."""
-        cur, ref = self._current(), self._reference()
         glob = np.linalg.norm(cur["body_pos"] - ref["body_pos"], axis=2).mean(1)
-        local = np.linalg.norm(self._root_relative(cur["body_pos"], cur["root_pos"], cur["root_quat"])
-                               - self._root_relative(ref["body_pos"], ref["root_pos"], ref["root_quat"]),
-                               axis=2).mean(1)
+        local = np.linalg.norm(cur["local"] - ref["local"], axis=2).mean(1)
         return {"global": glob, "root_relative": local}
 
     # -- falls -----------------------------------------------------------------------

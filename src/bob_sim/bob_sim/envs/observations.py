@@ -16,7 +16,7 @@ from bob_description.model import BobLayout
 
 from .batch import SensorLayout
 from .reference import ReferenceTrack
-from .rotations import heading, quat_mul, quat_rotate, tangent_normal, yaw_quat
+from .rotations import heading, quat_mul, quat_rotate, rotate_yaw, tangent_normal, yaw_quat
 
 
 class ObservationBuilder:
@@ -41,12 +41,12 @@ class ObservationBuilder:
         """From Bob's state in world terms (what /bob/state carries); velocities in the world frame."""
         ref = self.ref
         n = root_pos.shape[0]
-        inv = yaw_quat(-heading(root_quat))
+        yaw = -heading(root_quat)
+        inv = yaw_quat(yaw)
         local_quat = quat_mul(inv, root_quat)
-        lin = quat_rotate(inv, root_lin_vel)
-        ang = quat_rotate(inv, root_ang_vel)
-        body = body_pos[:, 1:] - root_pos[:, None, :]
-        body = quat_rotate(np.broadcast_to(inv[:, None, :], body.shape[:-1] + (4,)), body)
+        lin = rotate_yaw(yaw, root_lin_vel)
+        ang = rotate_yaw(yaw, root_ang_vel)
+        body = rotate_yaw(yaw, body_pos[:, 1:] - root_pos[:, None, :])
         i_next, _ = ref.index(frame + 1)
         phase = 2 * np.pi * ref.phase(frame)
         ref_root = ref.root_pos[i_next] + ref.offset(frame + 1) - root_pos
@@ -55,4 +55,4 @@ class ObservationBuilder:
             root_pos[:, 2:3], tangent_normal(local_quat), lin, ang,
             joint_pos, 0.1 * joint_vel, body.reshape(n, -1),
             np.cos(phase)[:, None], np.sin(phase)[:, None],
-            ref.joint_pos[i_next], quat_rotate(inv, ref_root), tangent_normal(ref_quat)], axis=1)
+            ref.joint_pos[i_next], rotate_yaw(yaw, ref_root), tangent_normal(ref_quat)], axis=1)

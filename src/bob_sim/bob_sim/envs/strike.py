@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .rotations import heading, quat_rotate, yaw_quat
+from .rotations import heading, quat_rotate, rotate_yaw
 
 
 @dataclass
@@ -171,6 +171,5 @@ class StrikeTask:
         return d, (vel * direction).sum(1)
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
-        inv = yaw_quat(-heading(root_quat))
-        rel = quat_rotate(inv, self.target - root_pos)
+        rel = rotate_yaw(-heading(root_quat), self.target - root_pos)
         return np.concatenate([rel, self.hit[:, None].astype(float)], axis=1)
