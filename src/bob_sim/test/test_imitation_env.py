@@ -120,3 +120,27 @@ def test_the_yaw_rotation_shortcut_matches_the_quaternion_rotation():
     q = np.broadcast_to(yaw_quat(yaw)[:, None, :], (16, 5, 4))
     np.testing.assert_allclose(rotate_yaw(yaw, v), quat_rotate(q, v), atol=1e-12)
     np.testing.assert_allclose(rotate_yaw(yaw, v[:, 0]), quat_rotate(yaw_quat(yaw), v[:, 0]), atol=1e-12)
+
+
+def test_strike_targets_follow_bob_when_he_drifts_from_the_clip():
+    from bob_sim.envs.rotations import quat_mul, rotate_yaw, yaw_quat
+    cfg = ImitationConfig.from_dict({"clip": "spinkick", "num_envs": 2, "seed": 3,
+                                     "strike": {"distance": [0.45, 0.75], "bearing": 2.64}})
+    env = ImitationEnv(cfg)
+    try:
+        st, ref = env.strike, env.ref
+        now, strike = np.array([5, 5]), np.array([st.strike_frame, st.strike_frame])
+        on_ref = ref.root_pos[now], ref.root_quat[now]
+        st.rng = np.random.default_rng(0)
+        st._draw(np.arange(2), strike, now, *on_ref)
+        expected = st.target.copy()
+        # Bob 1 m off and turned 0.7 rad from where the clip is: the same draw, carried.
+        turn, shift = 0.7, np.array([1.0, -2.0, 0.0])
+        drifted = (on_ref[0] + shift, quat_mul(yaw_quat(np.full(2, turn)), on_ref[1]))
+        st.rng = np.random.default_rng(0)
+        st._draw(np.arange(2), strike, now, *drifted)
+        carried = drifted[0] + rotate_yaw(np.full(2, turn), expected - on_ref[0])
+        np.testing.assert_allclose(st.target[:, :2], carried[:, :2], atol=1e-9)
+        np.testing.assert_allclose(st.target[:, 2], expected[:, 2])
+    finally:
+        env.close()

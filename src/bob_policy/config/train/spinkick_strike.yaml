@@ -14,12 +14,12 @@ env:
     # The original rule: thigh, shin or foot reaching the target at >= 1.5 m/s toward it.
     limb: right_foot
     bodies: [right_foot, right_shin, right_thigh]
-    # About 0.5 m from where the reference pelvis is when the kick is fastest, on the
-    # side the clip kicks (2.64 rad from the heading it starts the cycle with),
-    # +-0.5 rad, 1.3-1.4 m high, radius 0.2 m (the original work's distribution).
+    # 0.45-0.75 m from where Bob's pelvis will be when the kick is fastest, toward where
+    # the reference foot crosses 1.35 m (2.70 rad from the heading the cycle starts
+    # with), +-0.5 rad, 1.3-1.4 m high, radius 0.2 m (the original work's distribution).
     # One target per kick: the next appears 0.3 s after the strike.
     distance: [0.45, 0.75]
-    bearing: 2.64
+    bearing: 2.70
     angle: 0.5
     height: [1.3, 1.4]
     radius: 0.2

@@ -29,6 +29,7 @@ class SensorLayout:
     body_pos: np.ndarray      # (B, 3) indices
     body_quat: np.ndarray     # (B, 4)
     body_linvel: np.ndarray   # (B, 3)
+    body_angvel: np.ndarray   # (B, 3)
     com: np.ndarray           # (3,)
     com_vel: np.ndarray       # (3,)
 
@@ -37,7 +38,7 @@ def _add_sensors(spec: mujoco.MjSpec, bob: BobSpec) -> None:
     S, O = mujoco.mjtSensor, mujoco.mjtObj
     for link in bob.links:
         for kind, suffix in ((S.mjSENS_FRAMEPOS, "pos"), (S.mjSENS_FRAMEQUAT, "quat"),
-                             (S.mjSENS_FRAMELINVEL, "linvel")):
+                             (S.mjSENS_FRAMELINVEL, "linvel"), (S.mjSENS_FRAMEANGVEL, "angvel")):
             spec.add_sensor(name=f"{link.name}_{suffix}", type=kind, objtype=O.mjOBJ_SITE, objname=link.name)
     spec.add_sensor(name="com", type=S.mjSENS_SUBTREECOM, objtype=O.mjOBJ_BODY, objname="pelvis")
     spec.add_sensor(name="com_vel", type=S.mjSENS_SUBTREELINVEL, objtype=O.mjOBJ_BODY, objname="pelvis")
@@ -89,6 +90,7 @@ class BatchWorld:
         return SensorLayout(body_pos=np.stack([idx(f"{n}_pos") for n in names]),
                             body_quat=np.stack([idx(f"{n}_quat") for n in names]),
                             body_linvel=np.stack([idx(f"{n}_linvel") for n in names]),
+                            body_angvel=np.stack([idx(f"{n}_angvel") for n in names]),
                             com=idx("com"), com_vel=idx("com_vel"))
 
     def close(self) -> None:

@@ -136,7 +136,7 @@ class ImitationEnv:
             s = self.world.sensor_layout
             sens = self.world.substep_sensors
             task, hit = self.strike.update(sens[:, :, s.body_pos], sens[:, :, s.body_quat],
-                                           sens[:, :, s.body_linvel], self.frame)
+                                           sens[:, :, s.body_linvel], sens[:, :, s.body_angvel], self.frame)
             terms["strike"] = task
             wt = self.strike.weight(self.samples)
             reward = (1 - wt) * reward + wt * task
@@ -151,7 +151,8 @@ class ImitationEnv:
         # episode ending on a target whose moment had come, unhit (its reset hides it).
         missed = open_ = np.zeros(self.num_envs, bool)
         if self.strike is not None:
-            missed = self.strike.advance(self.frame)
+            a = self.layout.root_qpos
+            missed = self.strike.advance(self.frame, self.world.qpos[:, a:a + 3], self.world.qpos[:, a + 3:a + 7])
             open_ = done & self.strike.pending_missed(self.frame)
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan, "nan": nan,
                 "tracking_error": self.tracking_error(cur, ref), "hit": hit, "missed": missed, "target_open": open_}
@@ -190,7 +191,8 @@ class ImitationEnv:
         self.frame[idx] = frames
         self.steps[idx] = 0
         if self.strike is not None:
-            self.strike.reset(idx, frames)
+            a = lay.root_qpos
+            self.strike.reset(idx, frames, self.world.qpos[idx, a:a + 3], self.world.qpos[idx, a + 3:a + 7])
 
     def observe(self) -> np.ndarray:
         obs = self.obs_builder.build(self.world.qpos, self.world.qvel, self.world.sensors, self.frame)

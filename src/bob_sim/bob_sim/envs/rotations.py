@@ -15,7 +15,7 @@ def quat_conj(q: np.ndarray) -> np.ndarray:
     return q * np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     # np.cross moves axes and broadcasts generically: twice as slow here (128 x 15
     # vectors), and it was the largest numpy cost of the env step and the policy node.
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
@@ -27,8 +27,8 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate vectors v (..., 3) by unit quaternions q (..., 4)."""
     w = q[..., :1]
     u = q[..., 1:]
-    t = 2.0 * _cross(u, v)
-    return v + w * t + _cross(u, t)
+    t = 2.0 * cross(u, v)
+    return v + w * t + cross(u, t)
 
 
 def quat_to_mat(q: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Strike a target while imitating (the original work's strike task), in bulk.
 
-Every strike of the reference gets its own target: around the reference pelvis
-at the clip's strike frame (by default the frame where the limb moves fastest),
+Every strike of the reference gets its own target: around where Bob's pelvis
+will be at the clip's strike frame (the reference's, carried onto Bob) (by default the frame where the limb moves fastest),
 at a distance, a bearing (relative to the reference heading at the cycle's
 start, plus `bearing`, within +-`angle`) and a height drawn from the config. A
 looping clip's target is replaced `respawn_after_s` after the strike it was for,
@@ -9,7 +9,7 @@ hit or missed, so a long episode trains (and an evaluation counts) one target pe
 cycle rather than one per episode. The policy sees the target in its heading
 frame and whether it has been hit, so it learns to bend the motion to where the
 target is. A hit: a point of the named limb inside the
-target sphere while that limb body moves toward the centre at `min_speed` or
+target sphere while that point moves toward the centre at `min_speed` or
 more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
 the hit, 1 after it.
@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .rotations import heading, quat_rotate, rotate_yaw
+from .rotations import cross, heading, quat_rotate, rotate_yaw
 
 
 @dataclass
@@ -86,20 +86,22 @@ class StrikeTask:
         c = self.cfg
         return c.weight * min(1.0, samples / c.weight_ramp_samples) if c.weight_ramp_samples > 0 else c.weight
 
-    def reset(self, idx: np.ndarray, frames: np.ndarray) -> None:
-        """New targets for worlds `idx` that (re)start on reference `frames`: at the
-        next strike of the reference from there."""
+    def reset(self, idx: np.ndarray, frames: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> None:
+        """New targets for worlds `idx` that (re)start on reference `frames` (Bob's root
+        there: `root_pos`, `root_quat`, one row per world of idx): at the next strike of
+        the reference from there."""
         ref = self.ref
         i, _ = ref.index(frames)
         if ref.loop:
             strike = frames - i + self.strike_frame + np.where(i > self.strike_frame, ref.num_frames, 0)
         else:
             strike = np.full_like(frames, self.strike_frame)
-        self._draw(idx, strike)
+        self._draw(idx, strike, frames, root_pos, root_quat)
 
-    def advance(self, frames: np.ndarray) -> np.ndarray:
-        """After a step to absolute reference `frames`: replace the targets whose strike
-        is `respawn_after_s` past (looping clips only). Returns the worlds whose target
+    def advance(self, frames: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
+        """After a step to absolute reference `frames`, Bob's root at `root_pos`,
+        `root_quat` (all worlds): replace the targets whose strike is
+        `respawn_after_s` past (looping clips only). Returns the worlds whose target
         was replaced without having been hit (a miss)."""
         if not self.ref.loop:
             return np.zeros(self.n, dtype=bool)
@@ -107,7 +109,7 @@ class StrikeTask:
         missed = expired & ~self.hit
         idx = np.flatnonzero(expired)
         if idx.size:
-            self._draw(idx, self.strike_at[idx] + self.ref.num_frames)
+            self._draw(idx, self.strike_at[idx] + self.ref.num_frames, frames[idx], root_pos[idx], root_quat[idx])
         return missed
 
     def pending_missed(self, frames: np.ndarray) -> np.ndarray:
@@ -120,12 +122,21 @@ class StrikeTask:
         on and still meet its target (0.5 s before the strike)."""
         return max(self.strike_frame - int(round(0.5 / self.ref.dt)), 0)
 
-    def _draw(self, idx: np.ndarray, strike: np.ndarray) -> None:
+    def _draw(self, idx: np.ndarray, strike: np.ndarray, now: np.ndarray, root_pos: np.ndarray,
+              root_quat: np.ndarray) -> None:
+        """Targets for the reference's strike at absolute frame `strike`, drawn relative
+        to Bob: where the reference pelvis will be then, and its heading, as seen from
+        the reference's root `now`, carried onto Bob's root. Bob drifts from the clip's
+        path over the cycles (half a metre and more of global error), and the original
+        work's targets are placed relative to the character, not to the clip."""
         c, ref = self.cfg, self.ref
         k, _ = ref.index(strike)
-        anchor = ref.root_pos[k] + ref.offset(strike)
+        i, _ = ref.index(now)
+        ref_root = ref.root_pos[i] + ref.offset(now)
+        turn = heading(root_quat) - heading(ref.root_quat[i])
+        anchor = root_pos + rotate_yaw(turn, ref.root_pos[k] + ref.offset(strike) - ref_root)
         cycle_start = ref.root_quat[np.zeros_like(k)]
-        yaw = heading(cycle_start) + c.bearing + self.rng.uniform(-c.angle, c.angle, size=idx.size)
+        yaw = heading(cycle_start) + turn + c.bearing + self.rng.uniform(-c.angle, c.angle, size=idx.size)
         dist = self.rng.uniform(*c.distance, size=idx.size)
         self.target[idx, 0] = anchor[:, 0] + dist * np.cos(yaw)
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
@@ -133,42 +144,42 @@ class StrikeTask:
         self.hit[idx] = False
         self.strike_at[idx] = strike
 
-    def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray, frames: np.ndarray):
+    def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray,
+               body_angvel: np.ndarray, frames: np.ndarray):
         """(task reward, newly hit) for every world after a control step to absolute
         reference `frames`. The body arrays are (N, B, ...) after the step, or
         (N, S, B, ...) after each of its S physics steps: hits are judged at every
         physics step, since a kicking foot crosses a 20 cm target in one control step.
-        A target whose moment has gone by unhit (a one-shot clip started after its
-        strike, or one that was missed) pays nothing, so nothing is gained by
-        reaching for it afterwards."""
+        A hit is any limb point inside the sphere moving toward its centre at
+        `min_speed` or more, the point's own velocity (body velocity plus rotation),
+        as the simulator's goal monitor judges it. A target whose moment has gone by
+        unhit (a one-shot clip started after its strike, or one that was missed) pays
+        nothing, so nothing is gained by reaching for it afterwards."""
         c = self.cfg
         if body_pos.ndim == 3:
-            body_pos, body_quat, body_linvel = body_pos[:, None], body_quat[:, None], body_linvel[:, None]
+            body_pos, body_quat = body_pos[:, None], body_quat[:, None]
+            body_linvel, body_angvel = body_linvel[:, None], body_angvel[:, None]
         gone = frames > self.strike_at + self.respawn_frames
         new_hit = np.zeros(self.n, dtype=bool)
         nearest = np.full(self.n, np.inf)          # over the physics steps: a sweep past the target counts
         for s in range(body_pos.shape[1]):
-            d, speed = self._closest(body_pos[:, s], body_quat[:, s], body_linvel[:, s])
-            new_hit |= ~self.hit & ~gone & (d <= c.radius) & (speed >= c.min_speed)
-            nearest = np.minimum(nearest, d)
+            d, speed = self._points(body_pos[:, s], body_quat[:, s], body_linvel[:, s], body_angvel[:, s])
+            new_hit |= ~self.hit & ~gone & np.any((d <= c.radius) & (speed >= c.min_speed), axis=1)
+            nearest = np.minimum(nearest, d.min(1))
         self.hit |= new_hit
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
         reward = np.where(gone & ~self.hit, 0.0, reward)
         return reward, new_hit
 
-    def _closest(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray):
-        """Distance of each world's limb point nearest the target centre, and that
-        point's body speed toward the centre."""
-        n = body_pos.shape[0]
+    def _points(self, body_pos, body_quat, body_linvel, body_angvel):
+        """(N, P) distance of every limb point to the target centre, and the point's
+        speed toward the centre."""
         q = body_quat[:, self.point_body]
-        pts = body_pos[:, self.point_body] + quat_rotate(q, np.broadcast_to(self.point_local, q.shape[:-1] + (3,)))
-        to_target = self.target[:, None, :] - pts
+        arm = quat_rotate(q, np.broadcast_to(self.point_local, q.shape[:-1] + (3,)))
+        to_target = self.target[:, None, :] - (body_pos[:, self.point_body] + arm)
         dist = np.linalg.norm(to_target, axis=2)
-        closest = dist.argmin(1)
-        d = dist[np.arange(n), closest]
-        direction = to_target[np.arange(n), closest] / np.maximum(d, 1e-6)[:, None]
-        vel = body_linvel[:, self.point_body][np.arange(n), closest]
-        return d, (vel * direction).sum(1)
+        vel = body_linvel[:, self.point_body] + cross(body_angvel[:, self.point_body], arm)
+        return dist, (vel * to_target).sum(2) / np.maximum(dist, 1e-6)
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
         rel = rotate_yaw(-heading(root_quat), self.target - root_pos)
