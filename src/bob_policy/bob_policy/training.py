@@ -77,7 +77,8 @@ def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
                    "action_scale": cfg.env.action_scale},
         "clip": {"name": env.clip.name, "sha256": env.clip.provenance.get("sha256", ""),
                  "source": env.clip.provenance.get("source", ""), "fps": env.clip.fps, "loop": env.clip.loop},
-        "task": "imitation",
+        "task": cfg.env.strike.kind if cfg.env.strike else "imitation",
+        "target": asdict(cfg.env.strike) if cfg.env.strike else None,
         "network": {"actor_hidden": list(cfg.ppo.actor_hidden), "critic_hidden": list(cfg.ppo.critic_hidden)},
         "config": {"env": asdict(cfg.env), "ppo": asdict(cfg.ppo), "run": asdict(cfg.run)},
     }

@@ -144,3 +144,21 @@ def test_strike_targets_follow_bob_when_he_drifts_from_the_clip():
         np.testing.assert_allclose(st.target[:, 2], expected[:, 2])
     finally:
         env.close()
+
+
+def test_a_reach_counts_a_slow_touch_that_a_strike_does_not():
+    def touches(kind):
+        env = ImitationEnv(ImitationConfig.from_dict({
+            "clip": "deepmimic/punch", "num_envs": 1,
+            "strike": {"kind": kind, "limb": "right_hand", "bodies": ["right_hand"], "radius": 0.2}}))
+        try:
+            env.reset_at(np.zeros(1, dtype=int))
+            hand = env.layout.body_names.index("right_hand")
+            env.strike.target[0] = env.world.sensors[0, env.world.sensor_layout.body_pos[hand]]   # on the hand, still
+            _, _, _, info = env.step(np.zeros((1, 28)))
+            return bool(info["hit"][0])
+        finally:
+            env.close()
+    assert touches("reach") and not touches("strike")
+    with pytest.raises(ValueError, match="kind"):
+        ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 1, "strike": {"kind": "grab"}}))

@@ -10,7 +10,9 @@ cycle rather than one per episode. The policy sees the target in its heading
 frame and whether it has been hit, so it learns to bend the motion to where the
 target is. A hit: a point of the named limb inside the
 target sphere while that point moves toward the centre at `min_speed` or
-more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). Task
+more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). The reach
+variant (`kind: reach`) is the same task without the speed rule: the limb has to
+get to the target, not through it. Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
 the hit, 1 after it.
 """
@@ -26,6 +28,7 @@ from .rotations import cross, heading, quat_rotate, rotate_yaw
 
 @dataclass
 class StrikeConfig:
+    kind: str = "strike"                  # "strike": the speed rule below; "reach": touching it is enough
     limb: str = "right_foot"
     bodies: tuple = ("right_foot", "right_shin", "right_thigh")   # bodies that count for a hit
     distance: tuple = (0.4, 0.6)          # m from the reference pelvis at the strike frame, horizontal
@@ -71,7 +74,10 @@ def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.
 class StrikeTask:
     def __init__(self, cfg: StrikeConfig, model: mujoco.MjModel, layout, num_envs: int, rng: np.random.Generator,
                  ref):
+        if cfg.kind not in ("strike", "reach"):
+            raise ValueError(f"env.strike.kind: {cfg.kind!r}; expected 'strike' or 'reach'")
         self.cfg, self.rng, self.n, self.ref = cfg, rng, num_envs, ref
+        self.min_speed = cfg.min_speed if cfg.kind == "strike" else -np.inf
         self.point_body, self.point_local = _limb_points(model, layout, cfg.bodies)
         limb = layout.body_names.index(cfg.limb)
         speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
@@ -164,7 +170,7 @@ class StrikeTask:
         nearest = np.full(self.n, np.inf)          # over the physics steps: a sweep past the target counts
         for s in range(body_pos.shape[1]):
             d, speed = self._points(body_pos[:, s], body_quat[:, s], body_linvel[:, s], body_angvel[:, s])
-            new_hit |= ~self.hit & ~gone & np.any((d <= c.radius) & (speed >= c.min_speed), axis=1)
+            new_hit |= ~self.hit & ~gone & np.any((d <= c.radius) & (speed >= self.min_speed), axis=1)
             nearest = np.minimum(nearest, d.min(1))
         self.hit |= new_hit
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
