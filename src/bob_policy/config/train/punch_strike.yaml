@@ -13,7 +13,7 @@ env:
   strike:
     limb: right_hand
     bodies: [right_hand, right_forearm]
-    # Where DeepMimic's punch lands: about 0.55 m from the reference pelvis at the
+    # Where DeepMimic's punch lands: 0.45-0.65 m from where Bob's pelvis will be at the
     # fastest frame, 0.25 rad to the left of its heading, 1.2-1.4 m high.
     distance: [0.45, 0.65]
     bearing: 0.25
