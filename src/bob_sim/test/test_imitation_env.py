@@ -91,7 +91,7 @@ def test_strike_targets_sit_where_the_reference_kicks_and_hits_are_rewarded():
 def test_a_looping_strike_gets_a_new_target_every_cycle_and_counts_misses():
     cfg = ImitationConfig.from_dict({
         "clip": "spinkick", "num_envs": 8, "seed": 2, "episode_start_s": 20, "episode_end_s": 20,
-        "strike": {"distance": [0.45, 0.75], "bearing": 2.64, "height": [1.3, 1.4], "respawn_after_s": 0.3,
+        "strike": {"distance": [0.45, 0.75], "bearing": 2.64, "height": [1.3, 1.4], "respawn_after_s": 0.3, "miss_after_s": 0.1,
                    "weight": 0.3, "weight_ramp_samples": 1000}})
     env = ImitationEnv(cfg)
     try:

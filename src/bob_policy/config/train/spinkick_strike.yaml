@@ -17,7 +17,8 @@ env:
     # 0.45-0.75 m from where Bob's pelvis will be when the kick is fastest, toward where
     # the reference foot crosses 1.35 m (2.70 rad from the heading the cycle starts
     # with), +-0.5 rad, 1.3-1.4 m high, radius 0.2 m (the original work's distribution).
-    # One target per kick: the next appears 0.3 s after the strike.
+    # One target per kick: the next appears 0.6 s after the strike (0.67 s before its own);
+    # until then a hit pays 1 and a miss 0 (from 0.1 s after the strike moment).
     distance: [0.45, 0.75]
     bearing: 2.70
     angle: 0.5
@@ -26,7 +27,8 @@ env:
     min_speed: 1.5
     weight: 0.3
     weight_ramp_samples: 1.0e6   # the task's share grows slowly, so the imitation is not unlearned
-    respawn_after_s: 0.3
+    respawn_after_s: 0.6
+    miss_after_s: 0.1
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5

@@ -14,7 +14,7 @@ more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). The rea
 variant (`kind: reach`) is the same task without the speed rule: the limb has to
 get to the target, not through it. Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
-the hit, 1 after it.
+the hit, 1 after it, 0 once the target is missed (until it is replaced).
 """
 from __future__ import annotations
 
@@ -42,6 +42,7 @@ class StrikeConfig:
     weight: float = 0.3                   # task share of the reward; imitation gets 1 - weight
     weight_ramp_samples: float = 0.0      # task share grows 0 -> weight over this many samples
     respawn_after_s: float = 0.3          # a looping clip's next target appears this long after a strike
+    miss_after_s: float = 0.1             # an unhit target pays nothing from this long after its strike
 
 
 def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray]:
@@ -83,6 +84,7 @@ class StrikeTask:
         speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
         self.strike_frame = int(np.argmax(speed[:ref.num_frames])) if cfg.strike_frame < 0 else cfg.strike_frame
         self.respawn_frames = int(round(cfg.respawn_after_s / ref.dt))
+        self.miss_frames = int(round(cfg.miss_after_s / ref.dt))
         self.target = np.zeros((num_envs, 3))
         self.hit = np.zeros(num_envs, dtype=bool)
         self.strike_at = np.zeros(num_envs, dtype=np.int64)   # absolute reference frame of each target's strike
@@ -158,14 +160,17 @@ class StrikeTask:
         physics step, since a kicking foot crosses a 20 cm target in one control step.
         A hit is any limb point inside the sphere moving toward its centre at
         `min_speed` or more, the point's own velocity (body velocity plus rotation),
-        as the simulator's goal monitor judges it. A target whose moment has gone by
-        unhit (a one-shot clip started after its strike, or one that was missed) pays
-        nothing, so nothing is gained by reaching for it afterwards."""
+        as the simulator's goal monitor judges it. A target unhit `miss_after_s` after
+        its moment (missed, or a one-shot clip started after its strike) pays nothing
+        until it is replaced: with a target per kick, the time between a strike and
+        the next target is all that tells a hit (1) from a near miss (the shaping,
+        about 0.9), so a miss must cost there."""
         c = self.cfg
         if body_pos.ndim == 3:
             body_pos, body_quat = body_pos[:, None], body_quat[:, None]
             body_linvel, body_angvel = body_linvel[:, None], body_angvel[:, None]
         gone = frames > self.strike_at + self.respawn_frames
+        late = frames > self.strike_at + self.miss_frames
         new_hit = np.zeros(self.n, dtype=bool)
         nearest = np.full(self.n, np.inf)          # over the physics steps: a sweep past the target counts
         for s in range(body_pos.shape[1]):
@@ -174,7 +179,7 @@ class StrikeTask:
             nearest = np.minimum(nearest, d.min(1))
         self.hit |= new_hit
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
-        reward = np.where(gone & ~self.hit, 0.0, reward)
+        reward = np.where(late & ~self.hit, 0.0, reward)
         return reward, new_hit
 
     def _points(self, body_pos, body_quat, body_linvel, body_angvel):
