@@ -100,10 +100,15 @@ def test_a_looping_strike_gets_a_new_target_every_cycle_and_counts_misses():
         assert np.all(first_strike == env.strike.strike_frame)
         assert env.strike.weight(0) == 0.0 and env.strike.weight(500) == pytest.approx(0.15)
         hit, missed = np.zeros(8, int), np.zeros(8, int)
+        paid_for_a_miss = False
         for _ in range(2 * env.ref.num_frames):
+            strike_at = env.strike.strike_at.copy()
             _, _, _, info = env.step(np.zeros((8, 28)), auto_reset=False)
             hit += info["hit"]
             missed += info["missed"]
+            late = (env.frame > strike_at + env.strike.miss_frames) & (env.strike.strike_at == strike_at)
+            paid_for_a_miss |= bool(np.any(info["terms"]["strike"][late & ~env.strike.hit] > 0))
+        assert not paid_for_a_miss
         # Two cycles: two strikes resolved per world, each a hit or a miss, and the
         # third target waits one cycle further on, somewhere else.
         assert np.all(hit + missed == 2)
