@@ -26,7 +26,8 @@ from .checkpoint import CheckpointError, read_meta, save_checkpoint
 from .policy import LoadedPolicy
 
 
-def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Optional[Path] = None) -> dict:
+def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Optional[Path] = None,
+             sheet: Optional[Path] = None) -> dict:
     meta = read_meta(folder)
     env_cfg = dict(meta["config"]["env"])
     env_cfg.pop("reward", None)
@@ -45,7 +46,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
     hits, misses = np.zeros(episodes, dtype=int), np.zeros(episodes, dtype=int)   # per target, see StrikeTask
     images = []
-    renderer = _renderer(env) if video else None
+    renderer = _renderer(env) if video or sheet else None
     for t in range(steps):
         obs, _, done, info = env.step(policy.act(obs), auto_reset=False)
         e = info["tracking_error"]
@@ -83,11 +84,18 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
                             "targets": targets,
                             "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
                             "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed}
-    if video and images:
+    if images:
         import imageio.v2 as imageio
-        video.parent.mkdir(parents=True, exist_ok=True)
-        imageio.mimwrite(video, images, fps=30, macro_block_size=1)
-        result["video"] = str(video)
+        for path in (video, sheet):
+            if path is not None:
+                path.parent.mkdir(parents=True, exist_ok=True)
+        if video:
+            imageio.mimwrite(video, images, fps=30, macro_block_size=1)
+            result["video"] = str(video)
+        if sheet:
+            from bob_sim.bag_view import contact_sheet
+            imageio.imwrite(sheet, contact_sheet(images))
+            result["sheet"] = str(sheet)
     return result
 
 
@@ -100,11 +108,17 @@ def _frame(env, renderer_and_data):
     import mujoco
     renderer, data = renderer_and_data
     mujoco.mj_setState(env.world.model, data, env.world.state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    if env.strike is not None:          # the target sphere where episode 0's target is
+        data.mocap_pos[0] = env.strike.target[0]
     mujoco.mj_forward(env.world.model, data)
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.distance, cam.azimuth, cam.elevation = 4.0, 135.0, -15.0
     cam.lookat[:] = (data.qpos[0], data.qpos[1], 0.9)
+    if env.strike is not None:          # side on to the line from Bob to his target, both in view
+        to_target = env.strike.target[0, :2] - data.qpos[:2]
+        cam.azimuth = float(np.degrees(np.arctan2(to_target[1], to_target[0]))) + 90.0
+        cam.lookat[:2] = data.qpos[:2] + 0.5 * to_target
     renderer.update_scene(data, cam)
     return renderer.render().copy()
 
@@ -115,12 +129,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("policy", type=Path, help="checkpoint folder (policy.json + policy.safetensors)")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument("--video", type=Path, default=None)
+    parser.add_argument("--video", type=Path, default=None, help="episode 0 as a video (mp4)")
+    parser.add_argument("--sheet", type=Path, default=None, help="six frames of episode 0 as one picture (png)")
     parser.add_argument("--json", type=Path, default=None, help="write the metrics here too")
     parser.add_argument("--record", action="store_true", help="store the metrics in the checkpoint's policy.json")
     args = parser.parse_args(argv)
     try:
-        result = evaluate(args.policy, args.episodes, args.seconds, args.video)
+        result = evaluate(args.policy, args.episodes, args.seconds, args.video, args.sheet)
     except (CheckpointError, ValueError) as exc:
         print(f"bob eval: {exc}", file=sys.stderr)
         return 2
