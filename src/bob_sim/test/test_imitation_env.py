@@ -155,7 +155,8 @@ def test_a_reach_counts_a_slow_touch_that_a_strike_does_not():
     def touches(kind):
         env = ImitationEnv(ImitationConfig.from_dict({
             "clip": "deepmimic/punch", "num_envs": 1,
-            "strike": {"kind": kind, "limb": "right_hand", "bodies": ["right_hand"], "radius": 0.2}}))
+            "strike": {"kind": kind, "limb": "right_hand", "bodies": ["right_hand"], "radius": 0.2,
+                       "forbidden": []}}))     # the guard holds the hand by the head
         try:
             env.reset_at(np.zeros(1, dtype=int))
             hand = env.layout.body_names.index("right_hand")
@@ -167,3 +168,18 @@ def test_a_reach_counts_a_slow_touch_that_a_strike_does_not():
     assert touches("reach") and not touches("strike")
     with pytest.raises(ValueError, match="kind"):
         ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 1, "strike": {"kind": "grab"}}))
+
+
+def test_a_target_the_torso_touches_first_fails_and_pays_nothing():
+    env = ImitationEnv(ImitationConfig.from_dict({
+        "clip": "deepmimic/punch", "num_envs": 1, "strike": {"limb": "right_hand", "bodies": ["right_hand"]}}))
+    try:
+        env.reset_at(np.zeros(1, dtype=int))
+        torso = env.layout.body_names.index("torso")
+        env.strike.target[0] = env.world.sensors[0, env.world.sensor_layout.body_pos[torso]]
+        _, _, _, info = env.step(np.zeros((1, 28)))
+        assert env.strike.failed[0] and not info["hit"][0]
+        assert info["terms"]["strike"][0] == 0.0
+        assert env.strike.pending_missed(env.frame)[0]          # an evaluation counts it as missed
+    finally:
+        env.close()

@@ -10,7 +10,9 @@ cycle rather than one per episode. The policy sees the target in its heading
 frame and whether it has been hit, so it learns to bend the motion to where the
 target is. A hit: a point of the named limb inside the
 target sphere while that point moves toward the centre at `min_speed` or
-more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s). The reach
+more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s); the
+pelvis, torso or head touching it first fails it (also the original rule, and
+the simulator's: a policy must not learn to barge into its target). The reach
 variant (`kind: reach`) is the same task without the speed rule: the limb has to
 get to the target, not through it. Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
@@ -43,12 +45,14 @@ class StrikeConfig:
     weight_ramp_samples: float = 0.0      # task share grows 0 -> weight over this many samples
     respawn_after_s: float = 0.3          # a looping clip's next target appears this long after a strike
     miss_after_s: float = 0.1             # an unhit target pays nothing from this long after its strike
+    forbidden: tuple = ("pelvis", "torso", "head")   # touching the target with these fails it (original rule)
 
 
-def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray]:
-    """Sample points (body index, local position) along each limb geom: capsule ends and
-    middle, box corners' centre line; enough to find a contact within a few cm."""
-    body_idx, local = [], []
+def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample points (body index, local position, geom half-thickness there) along each
+    limb geom: capsule ends and middle, a box's centre line; enough to find a contact
+    within a few cm."""
+    body_idx, local, thick = [], [], []
     for name in bodies:
         bid = model.body(name).id
         b = layout.body_names.index(name)
@@ -58,18 +62,21 @@ def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.
             rot = np.empty(9)
             mujoco.mju_quat2Mat(rot, model.geom_quat[g])
             rot = rot.reshape(3, 3)
+            size = model.geom_size[g]
             if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                half = model.geom_size[g, 1]
-                pts = [model.geom_pos[g] + rot[:, 2] * s * half for s in (-1.0, -0.5, 0.0, 0.5, 1.0)]
+                pts = [model.geom_pos[g] + rot[:, 2] * s * size[1] for s in (-1.0, -0.5, 0.0, 0.5, 1.0)]
+                t = size[0]
             elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
-                hx = model.geom_size[g, 0]
-                pts = [model.geom_pos[g] + rot[:, 0] * s * hx for s in (-1.0, 0.0, 1.0)]
+                pts = [model.geom_pos[g] + rot[:, 0] * s * size[0] for s in (-1.0, 0.0, 1.0)]
+                t = min(size[1], size[2])
             else:
                 pts = [model.geom_pos[g].copy()]
+                t = size[0]
             for p in pts:
                 body_idx.append(b)
                 local.append(p)
-    return np.array(body_idx), np.array(local)
+                thick.append(t)
+    return np.array(body_idx, dtype=int), np.array(local, dtype=float).reshape(-1, 3), np.array(thick, dtype=float)
 
 
 class StrikeTask:
@@ -79,7 +86,8 @@ class StrikeTask:
             raise ValueError(f"env.strike.kind: {cfg.kind!r}; expected 'strike' or 'reach'")
         self.cfg, self.rng, self.n, self.ref = cfg, rng, num_envs, ref
         self.min_speed = cfg.min_speed if cfg.kind == "strike" else -np.inf
-        self.point_body, self.point_local = _limb_points(model, layout, cfg.bodies)
+        self.point_body, self.point_local, _ = _limb_points(model, layout, cfg.bodies)
+        self.forbidden_body, self.forbidden_local, self.forbidden_thick = _limb_points(model, layout, cfg.forbidden)
         limb = layout.body_names.index(cfg.limb)
         speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
         self.strike_frame = int(np.argmax(speed[:ref.num_frames])) if cfg.strike_frame < 0 else cfg.strike_frame
@@ -87,6 +95,7 @@ class StrikeTask:
         self.miss_frames = int(round(cfg.miss_after_s / ref.dt))
         self.target = np.zeros((num_envs, 3))
         self.hit = np.zeros(num_envs, dtype=bool)
+        self.failed = np.zeros(num_envs, dtype=bool)   # touched by a forbidden body: it can no longer be hit
         self.strike_at = np.zeros(num_envs, dtype=np.int64)   # absolute reference frame of each target's strike
         self.obs_size = 4
 
@@ -123,7 +132,7 @@ class StrikeTask:
     def pending_missed(self, frames: np.ndarray) -> np.ndarray:
         """Targets not hit whose strike moment has come (what an evaluation that stops
         now counts as missed)."""
-        return ~self.hit & (frames >= self.strike_at)
+        return ~self.hit & ((frames >= self.strike_at) | self.failed)
 
     def latest_start(self) -> int:
         """The last reference frame an evaluation episode of a one-shot clip may start
@@ -150,6 +159,7 @@ class StrikeTask:
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
         self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
         self.hit[idx] = False
+        self.failed[idx] = False
         self.strike_at[idx] = strike
 
     def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray,
@@ -174,21 +184,29 @@ class StrikeTask:
         new_hit = np.zeros(self.n, dtype=bool)
         nearest = np.full(self.n, np.inf)          # over the physics steps: a sweep past the target counts
         for s in range(body_pos.shape[1]):
+            # As the simulator's monitor: a forbidden body touching the target fails it first.
+            body = self._distances(body_pos[:, s], body_quat[:, s], self.forbidden_body, self.forbidden_local)[0]
+            self.failed |= ~self.hit & ~new_hit & np.any(body <= c.radius + self.forbidden_thick, axis=1)
             d, speed = self._points(body_pos[:, s], body_quat[:, s], body_linvel[:, s], body_angvel[:, s])
-            new_hit |= ~self.hit & ~gone & np.any((d <= c.radius) & (speed >= self.min_speed), axis=1)
+            new_hit |= ~self.hit & ~self.failed & ~gone & np.any((d <= c.radius) & (speed >= self.min_speed), axis=1)
             nearest = np.minimum(nearest, d.min(1))
         self.hit |= new_hit
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
-        reward = np.where(late & ~self.hit, 0.0, reward)
+        reward = np.where((late | self.failed) & ~self.hit, 0.0, reward)
         return reward, new_hit
+
+    def _distances(self, body_pos, body_quat, point_body, point_local):
+        """(N, P) distances of body-fixed points to the target centre, the vectors to
+        it, and the points' offsets from their bodies' origins."""
+        q = body_quat[:, point_body]
+        arm = quat_rotate(q, np.broadcast_to(point_local, q.shape[:-1] + (3,)))
+        to_target = self.target[:, None, :] - (body_pos[:, point_body] + arm)
+        return np.linalg.norm(to_target, axis=2), to_target, arm
 
     def _points(self, body_pos, body_quat, body_linvel, body_angvel):
         """(N, P) distance of every limb point to the target centre, and the point's
         speed toward the centre."""
-        q = body_quat[:, self.point_body]
-        arm = quat_rotate(q, np.broadcast_to(self.point_local, q.shape[:-1] + (3,)))
-        to_target = self.target[:, None, :] - (body_pos[:, self.point_body] + arm)
-        dist = np.linalg.norm(to_target, axis=2)
+        dist, to_target, arm = self._distances(body_pos, body_quat, self.point_body, self.point_local)
         vel = body_linvel[:, self.point_body] + cross(body_angvel[:, self.point_body], arm)
         return dist, (vel * to_target).sum(2) / np.maximum(dist, 1e-6)
 
