@@ -12,6 +12,8 @@ state into PD targets from that skill's controller.
 
 How a switch happens, and why. The manager switches at a safe moment and
 phase-matched, rather than blending PD targets:
+  - a skill may say it is not to be left before a frame of its reference
+    (`leave_from`: a one-shot punch finishes and recovers before Bob walks on);
   - it waits until a foot is planted: planted in the running skill's reference
     now (the clip's own contact labels) and down for Bob too (touching the floor,
     or within `foot_tolerance` of the reference foot's height), or at most
@@ -42,8 +44,9 @@ import numpy as np
 import yaml
 
 from bob_description.paths import share_path
+from bob_sim.envs.matching import FrameMatcher, local_bodies
 from bob_sim.envs.reference import ReferenceTrack
-from bob_sim.envs.rotations import heading, quat_rotate, yaw_quat
+from bob_sim.envs.rotations import quat_rotate
 from bob_sim.placement import Placement
 from bob_sim.strike_points import strike_frame
 from bob_sim.tasks import Event, EventType, Goal, GoalType
@@ -68,6 +71,7 @@ class SkillSpec:
     use: tuple[str, ...]          # candidates, best first: "<policy>", "policy:<policy>", "clip_tracking:<clip>"
     strike: str = ""              # limb of the strike goals it takes ("" none)
     frames: Optional[tuple[int, int]] = None   # reference frames a switch may start on (default: see match_window)
+    leave_from: Optional[int] = None  # a switch away waits for this reference frame (let a one-shot motion finish)
 
 
 @dataclass(frozen=True)
@@ -106,14 +110,17 @@ class PolicySet:
         for i, s in enumerate(d.get("skills") or []):
             if not isinstance(s, dict) or not s.get("name") or not s.get("use"):
                 raise PolicySetError(f"{where}: skill {i} needs a name and a `use` list")
-            extra = set(s) - {"name", "use", "strike", "frames"}
+            extra = set(s) - {"name", "use", "strike", "frames", "leave_from"}
             if extra:
                 raise PolicySetError(f"{where}: skill {s['name']!r}: unknown keys {sorted(extra)}")
             use = (s["use"],) if isinstance(s["use"], str) else tuple(str(u) for u in s["use"])
             frames = tuple(int(f) for f in s["frames"]) if s.get("frames") is not None else None
             if frames is not None and (len(frames) != 2 or not 0 <= frames[0] < frames[1]):
                 raise PolicySetError(f"{where}: skill {s['name']!r}: frames must be [first, end) with first < end")
-            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames))
+            leave_from = s.get("leave_from")
+            if leave_from is not None and (not isinstance(leave_from, int) or leave_from < 0):
+                raise PolicySetError(f"{where}: skill {s['name']!r}: leave_from must be a frame number >= 0")
+            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames, leave_from))
         if not skills:
             raise PolicySetError(f"{where}: no skills")
         names = [s.name for s in skills]
@@ -285,36 +292,12 @@ class StepResult:
     log: list = field(default_factory=list)         # lines for the node's logger
 
 
-def _local(points: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
-    """Points (..., B, 3) in the pelvis heading frame (yaw removed), origin at the pelvis."""
-    inv = yaw_quat(-heading(root_quat))
-    rel = points - root_pos[..., None, :]
-    return quat_rotate(np.broadcast_to(inv[..., None, :], rel.shape[:-1] + (4,)), rel)
+class PoseMatcher(FrameMatcher):
+    """The reference frame nearest to a SkillState's pose (bob_sim.envs.matching)."""
 
-
-class PoseMatcher:
-    """The reference frame nearest to a pose: body positions in the heading frame,
-    plus `velocity_weight` x the root velocity in that frame."""
-
-    def __init__(self, track: ReferenceTrack, frames: Sequence[int], velocity_weight: float):
-        self.track = track
-        self.frames = np.asarray(frames, dtype=int)
-        t = track
-        f = self.frames
-        self.bodies = _local(t.body_pos[f], t.root_pos[f], t.root_quat[f])
-        self.vel = quat_rotate(yaw_quat(-heading(t.root_quat[f])), t.root_lin_vel[f])
-        self.w = velocity_weight
-
-    def distances(self, s: SkillState) -> np.ndarray:
-        bodies = _local(s.body_pos, s.root_pos, s.root_quat)
-        vel = quat_rotate(yaw_quat(-heading(s.root_quat)), s.root_lin_vel)
-        pose = np.linalg.norm(self.bodies - bodies[None], axis=2).mean(1)
-        return pose + self.w * np.linalg.norm(self.vel - vel[None], axis=1)
-
-    def nearest(self, s: SkillState) -> tuple[int, float]:
-        d = self.distances(s)
-        i = int(np.argmin(d))
-        return int(self.frames[i]), float(d[i])
+    def nearest(self, s: "SkillState") -> tuple[int, float]:
+        frame, dist = super().nearest(s.body_pos, s.root_pos, s.root_quat, s.root_lin_vel)
+        return int(frame), float(dist)
 
 
 def match_window(spec: SkillSpec, track: ReferenceTrack, strike_body: Optional[int]) -> range:
@@ -488,6 +471,12 @@ class SkillManager:
 
     def _safe(self, s: SkillState) -> bool:
         sw = self.set.switch
+        leave_from = self.set.skill(self.current).leave_from
+        if leave_from is not None and self.frame(s.time) < leave_from:
+            # The running motion is not done (a punch mid-lunge): hold it, and let the
+            # wait for a planted foot (and max_wait) start once it is.
+            self.wanted_since = s.time
+            return False
         return (not sw.planted_foot) or s.time - self.wanted_since >= sw.max_wait - 1e-9 or self._planted(s)
 
     def _start_episode(self, s: SkillState, result: StepResult) -> None:
@@ -498,8 +487,8 @@ class SkillManager:
         frame = int(round(s.time / self.dt))
         i, _ = track.index(np.array([frame]))
         ref_root = track.root_pos[i[0]] + track.offset(np.array([frame]))[0]
-        pose = np.linalg.norm(_local(track.body_pos[i[0]], track.root_pos[i[0]], track.root_quat[i[0]])
-                              - _local(s.body_pos, s.root_pos, s.root_quat), axis=1).mean()
+        pose = np.linalg.norm(local_bodies(track.body_pos[i[0]], track.root_pos[i[0]], track.root_quat[i[0]])
+                              - local_bodies(s.body_pos, s.root_pos, s.root_quat), axis=1).mean()
         if np.linalg.norm(ref_root - s.root_pos) < ON_REFERENCE_ROOT_M and pose < ON_REFERENCE_POSE_M:
             # The simulator reset Bob onto this reference: keep it exactly where it is.
             self.current = self.initial

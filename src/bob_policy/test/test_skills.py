@@ -291,3 +291,22 @@ def test_a_clip_tracking_skill_asks_for_its_root_to_be_carried_and_a_policy_does
     loop.run(1.0, until=lambda: loop.manager.current == "kick")
     assert loop.references[-1].skill == "kick" and not loop.references[-1].hold_root
     assert loop.handovers == [loop.references[-1].time]          # the command waited for the handed-over state
+
+
+def test_a_one_shot_skill_is_left_only_once_its_motion_is_done():
+    pset = PolicySet.from_dict({
+        "name": "punching", "initial": "walk",
+        "skills": [{"name": "walk", "use": ["clip_tracking:deepmimic/walk"]},
+                   {"name": "punch", "use": ["clip_tracking:deepmimic/punch"], "strike": "right_hand",
+                    "frames": [0, 16], "leave_from": 36}]})
+    loop = Loop(pset)
+    loop.manager.select("punch")
+    assert loop.run(1.5, until=lambda: loop.manager.current == "punch")
+    loop.manager.select("walk")             # at once: the punch has not been thrown yet
+    assert loop.run(2.0, until=lambda: loop.manager.current == "walk")
+    left_at = loop.manager.frame(loop.last_state.time)     # the walk's frame now; the punch's was:
+    punch = [r for r in loop.references if r.skill == "punch"][-1]
+    punch_frame = (loop.last_state.time - punch.time) / DT + punch.placement.clip_time_at(punch.time) / DT
+    assert punch_frame >= 36 - 1e-6 and left_at >= 0
+    with pytest.raises(PolicySetError, match="leave_from"):
+        PolicySet.from_dict({"name": "x", "skills": [{"name": "a", "use": ["walk"], "leave_from": -1}]})

@@ -183,3 +183,31 @@ def test_a_target_the_torso_touches_first_fails_and_pays_nothing():
         assert env.strike.pending_missed(env.frame)[0]          # an evaluation counts it as missed
     finally:
         env.close()
+
+
+def test_transition_starts_hand_bob_over_as_a_switch_does():
+    from bob_sim.envs.rotations import heading
+    env = ImitationEnv(ImitationConfig.from_dict({
+        "clip": "deepmimic/punch", "num_envs": 16, "seed": 5,
+        "transitions": {"sources": [{"clip": "deepmimic/walk"}], "fraction": 1.0, "frames": [0, 16]}}))
+    try:
+        env.reset()
+        assert np.all((env.frame >= 0) & (env.frame < 16))
+        lay, a = env.layout, env.layout.root_qpos
+        walk = env.transitions.sources[0][0]
+        q = env.world.qpos
+        for i in range(16):
+            # Bob is in a pose of the walk (which one: the nearest to the punch's frame) ...
+            joints = q[i, lay.qpos_idx]
+            assert np.min(np.abs(walk.joint_pos - joints).max(axis=1)) < 1e-9
+            # ... facing where the punch's reference faces, on its spot.
+            f = env.frame[i]
+            assert abs(np.remainder(heading(q[i, a + 3:a + 7]) - heading(env.ref.root_quat[f]) + np.pi,
+                                    2 * np.pi) - np.pi) < 1e-9
+            np.testing.assert_allclose(q[i, a:a + 2], env.ref.root_pos[f, :2], atol=1e-9)
+        _, _, done, info = env.step(np.zeros((16, 28)))
+        assert np.all(np.isfinite(env.world.state))
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="sources"):
+        ImitationConfig.from_dict({"clip": "walk", "transitions": {"fraction": 0.5}})

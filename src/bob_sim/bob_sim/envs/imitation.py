@@ -29,6 +29,7 @@ from .observations import ObservationBuilder
 from .reference import ReferenceTrack
 from .rotations import heading, quat_angle, quat_conj, quat_mul, quat_rotate, rotate_yaw
 from .strike import StrikeConfig, StrikeTask
+from .transitions import TransitionConfig, TransitionStarts
 
 # DeepMimic's per-joint weights of the pose and velocity terms (humanoid3d/bob.txt "DiffWeight").
 JOINT_WEIGHTS = {"chest": 0.5, "neck": 0.3, "hip": 0.5, "knee": 0.3, "ankle": 0.2, "shoulder": 0.3, "elbow": 0.2}
@@ -63,6 +64,7 @@ class ImitationConfig:
     fall_height: float = 0.01              # m: a fall body this close to the floor has touched it
     reward: RewardConfig = field(default_factory=RewardConfig)
     strike: Optional[StrikeConfig] = None  # a strike task layered on the imitation
+    transitions: Optional[TransitionConfig] = None   # some episodes start as a skill switch hands over
     seed: int = 0
 
     @classmethod
@@ -71,7 +73,9 @@ class ImitationConfig:
         reward = from_mapping(RewardConfig, d.pop("reward", {}), "env.reward")
         strike = d.pop("strike", None)
         strike = from_mapping(StrikeConfig, strike, "env.strike") if strike else None
-        return from_mapping(cls, d, "env", reward=reward, strike=strike)
+        transitions = d.pop("transitions", None)
+        transitions = TransitionConfig.from_dict(transitions) if transitions else None
+        return from_mapping(cls, d, "env", reward=reward, strike=strike, transitions=transitions)
 
 
 class ImitationEnv:
@@ -89,6 +93,8 @@ class ImitationEnv:
         self.strike = (StrikeTask(config.strike, w.model, self.layout, config.num_envs, self.rng, self.ref)
                        if config.strike else None)
         self.num_obs = self.obs_builder.size + (self.strike.obs_size if self.strike else 0)
+        self.transitions = (TransitionStarts(config.transitions, self.ref, w.model, self.layout, w.control_dt,
+                                             self.rng) if config.transitions else None)
         names = self.layout.joint_names
         self.joint_w = np.array([next(v for k, v in JOINT_WEIGHTS.items() if k in n) for n in names])
         self.ee_idx = np.array([self.layout.body_names.index(n) for n in END_EFFECTORS])
@@ -175,18 +181,32 @@ class ImitationEnv:
     def _reset_worlds(self, idx: np.ndarray, frames: Optional[np.ndarray] = None) -> None:
         """Reference state initialisation: each world starts on a random frame of the clip."""
         last = self.ref.num_frames if self.ref.loop else self.ref.num_frames - 1
+        r = self.ref
+        handover = np.zeros(idx.size, dtype=bool)
         if frames is None:
             frames = self.rng.integers(0, last, size=idx.size)
+            if self.transitions is not None:
+                handover = self.rng.random(idx.size) < self.cfg.transitions.fraction
+        frames = np.array(frames, dtype=np.int64)
+        # Reference state initialisation: Bob in the reference's state at each start frame ...
+        state = {"root_pos": r.root_pos[frames], "root_quat": r.root_quat[frames], "joint_pos": r.joint_pos[frames],
+                 "root_lin_vel": r.root_lin_vel[frames],
+                 "root_ang_vel": quat_rotate(quat_conj(r.root_quat[frames]), r.root_ang_vel[frames]),
+                 "joint_vel": r.joint_vel[frames]}
+        if handover.any():
+            # ... or, for some, in another skill's state, handed over as a switch does.
+            frames[handover], other = self.transitions.sample(int(handover.sum()))
+            for k, v in other.items():
+                state[k][handover] = v
         m, lay = self.world.model, self.layout
         qpos, qvel = np.zeros(m.nq), np.zeros(m.nv)
-        for i, f in zip(idx, frames):
-            a, v = lay.root_qpos, lay.root_qvel
-            qpos[a:a + 3], qpos[a + 3:a + 7] = self.ref.root_pos[f], self.ref.root_quat[f]
-            qpos[lay.qpos_idx] = self.ref.joint_pos[f]
-            qvel[v:v + 3] = self.ref.root_lin_vel[f]
-            qvel[v + 3:v + 6] = quat_rotate(quat_conj(self.ref.root_quat[f]), self.ref.root_ang_vel[f])
-            qvel[lay.qvel_idx] = self.ref.joint_vel[f]
-            self._ctrl[i, lay.actuator_idx] = self.ref.joint_pos[f]
+        a, v = lay.root_qpos, lay.root_qvel
+        for j, i in enumerate(idx):
+            qpos[a:a + 3], qpos[a + 3:a + 7] = state["root_pos"][j], state["root_quat"][j]
+            qpos[lay.qpos_idx] = state["joint_pos"][j]
+            qvel[v:v + 3], qvel[v + 3:v + 6] = state["root_lin_vel"][j], state["root_ang_vel"][j]
+            qvel[lay.qvel_idx] = state["joint_vel"][j]
+            self._ctrl[i, lay.actuator_idx] = state["joint_pos"][j]
             self.world.set_pose(int(i), qpos, qvel, self._ctrl[i])
         self.frame[idx] = frames
         self.steps[idx] = 0

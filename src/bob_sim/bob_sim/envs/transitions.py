@@ -1,0 +1,99 @@
+"""Transition starts: episodes that begin the way a skill switch hands Bob over.
+
+The skill manager switches on the new skill's reference frame nearest to Bob's
+pose and places that reference on him (bob_policy.skills). A policy trained only
+from its own reference states (reference state initialisation) has never seen
+what it is handed then: a walker's forward momentum at the start of a punch, a
+punch's guard at the start of a walk. A share of the episode starts here is such
+a handover instead: Bob in a state of another clip's reference, the own reference
+started on the frame the manager would pick (same matcher), placed on Bob (same
+heading, same spot), so the policy learns to take over from the skills it
+follows in the app.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from bob_retarget.clip import load_clip
+from bob_retarget.library import resolve_clip
+
+from ..config import from_mapping
+from .matching import FrameMatcher
+from .reference import ReferenceTrack
+from .rotations import heading, quat_conj, quat_mul, quat_rotate, rotate_yaw, yaw_quat
+
+
+@dataclass
+class TransitionSource:
+    clip: str
+    frames: Optional[tuple] = None        # [first, end) of its frames to hand over from; default: all
+
+
+@dataclass
+class TransitionConfig:
+    sources: list = field(default_factory=list)   # TransitionSource: the skills this one takes over from
+    fraction: float = 0.3                 # of episode starts
+    frames: Optional[tuple] = None        # own frames a switch may start on; default: all (a loop), first half
+    velocity_weight: float = 0.1          # as the policy set's switch.velocity_weight
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TransitionConfig":
+        d = dict(d)
+        sources = [from_mapping(TransitionSource, s, "env.transitions.sources") for s in d.pop("sources", [])]
+        if not sources:
+            raise ValueError("env.transitions: no sources")
+        cfg = from_mapping(cls, d, "env.transitions", sources=sources)
+        if not 0.0 <= cfg.fraction <= 1.0:
+            raise ValueError(f"env.transitions.fraction: {cfg.fraction}; expected 0..1")
+        return cfg
+
+
+def _window(frames: Optional[tuple], track: ReferenceTrack, default_half: bool) -> range:
+    if frames is not None:
+        first, end = int(frames[0]), min(int(frames[1]), track.num_frames - 1 if not track.loop else track.num_frames)
+        if not 0 <= first < end:
+            raise ValueError(f"transition frames {list(frames)} do not fit {track.name} ({track.num_frames} frames)")
+        return range(first, end)
+    if track.loop:
+        return range(track.num_frames)
+    return range(max(track.num_frames // 2, 1) if default_half else track.num_frames - 1)
+
+
+class TransitionStarts:
+    def __init__(self, cfg: TransitionConfig, own: ReferenceTrack, model, layout, control_dt: float,
+                 rng: np.random.Generator):
+        self.cfg, self.own, self.layout, self.rng = cfg, own, layout, rng
+        self.matcher = FrameMatcher(own, _window(cfg.frames, own, True), cfg.velocity_weight)
+        self.sources = []
+        for s in cfg.sources:
+            track = ReferenceTrack.build(load_clip(resolve_clip(s.clip), layout), model, layout, control_dt)
+            self.sources.append((track, np.asarray(_window(s.frames, track, False))))
+
+    def sample(self, n: int) -> tuple[np.ndarray, dict]:
+        """(own frames, state) for n handovers; state: root_pos, root_quat, joint_pos,
+        root_lin_vel (world), root_ang_vel (body frame, as MuJoCo's qvel), joint_vel."""
+        own = self.own
+        which = self.rng.integers(0, len(self.sources), size=n)
+        frames = np.zeros(n, dtype=np.int64)
+        keys = ("root_pos", "root_quat", "joint_pos", "root_lin_vel", "root_ang_vel", "joint_vel")
+        state = {k: [] for k in keys}
+        for j in range(n):
+            src, window = self.sources[which[j]]
+            k = int(self.rng.choice(window))
+            f, _ = self.matcher.nearest(src.body_pos[k], src.root_pos[k], src.root_quat[k], src.root_lin_vel[k])
+            f = int(f)
+            # Placed as Placement.aligning places a reference on Bob, the other way round:
+            # Bob's pose turned to the reference's heading, on its spot on the floor.
+            turn = np.asarray(heading(own.root_quat[f]) - heading(src.root_quat[k]))
+            quat = quat_mul(yaw_quat(turn), src.root_quat[k])
+            frames[j] = f
+            state["root_pos"].append([own.root_pos[f, 0], own.root_pos[f, 1], src.root_pos[k, 2]])
+            state["root_quat"].append(quat)
+            state["joint_pos"].append(src.joint_pos[k])
+            state["root_lin_vel"].append(rotate_yaw(turn, src.root_lin_vel[k]))
+            state["root_ang_vel"].append(quat_rotate(quat_conj(quat), rotate_yaw(turn, src.root_ang_vel[k])))
+            state["joint_vel"].append(src.joint_vel[k])
+        return frames, {k: np.array(v, dtype=float) for k, v in state.items()}
