@@ -18,6 +18,7 @@ VERBS = {
                     "`bench retarget`, `bench train`"),
     "train": ("bob_policy.training", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),
     "eval": ("bob_policy.evaluation", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
+    "eval-switches": ("bob_policy.switch_eval", "the policy set's skill switches and strikes in full physics (JSON)"),
     "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
     "retarget": ("bob_retarget.retarget_cli", "BVH motion capture to Bob clips, with a quality report and a picture each"),
     "description": ("bob_description.generate", "regenerate or check Bob's URDF and MJCF from his spec"),

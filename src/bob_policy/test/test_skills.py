@@ -7,15 +7,13 @@ import pytest
 import yaml
 
 from bob_policy.skill_controllers import PolicySkill, load_skills
-from bob_policy.skills import (PolicySet, PolicySetError, SelectionError, SkillManager, SkillSpec, SkillState,
-                               StrikeInput, load_policy_set, parse_selection, resolve_skill)
-from bob_retarget.clip import load_clip
-from bob_retarget.library import resolve_clip
+from bob_policy.skill_loop import SkillLoop
+from bob_policy.skills import (PolicySet, PolicySetError, SelectionError, SkillSpec, SkillState, StrikeInput,
+                               load_policy_set, parse_selection, resolve_skill)
 from bob_sim.envs.rotations import heading
 from bob_sim.placement import Placement
-from bob_sim.simulator import BobSimulator
 from bob_sim.strike_points import next_strike
-from bob_sim.tasks import EventType, GoalType
+from bob_sim.tasks import EventType
 
 DT = 1.0 / 30.0
 
@@ -73,59 +71,7 @@ def test_a_bad_selection_is_refused_with_the_reason(name, index, one_hot, messag
 
 
 # -- the manager driving the simulator core -----------------------------------------------
-class Loop:
-    """The policy node and the simulator in one process: what the nodes do over topics."""
-
-    def __init__(self, pset: PolicySet):
-        self.controllers, self.resolved, self.problems = load_skills(pset, DT, log=lambda _: None)
-        self.clips = {}
-        self.sim = BobSimulator(root_mode="reference", reference=self.clip(self.resolved[pset.initial].clip))
-        self.sim.reset("clip")
-        self.manager = SkillManager(pset, self.controllers, self.resolved, DT, self.sim.layout.body_names,
-                                    world_strike=self.sim.config.strike)
-        self.feet = [self.sim.layout.body_names.index(f) for f in ("right_foot", "left_foot")]
-        self.events, self.references, self.log, self.handovers = [], [], [], []
-
-    def clip(self, name):
-        return self.clips.setdefault(name, load_clip(resolve_clip(name)))
-
-    def state(self) -> SkillState:
-        s = self.sim.state()
-        return SkillState(s.episode, s.step, s.time, s.root_pos, s.root_quat, s.root_lin_vel, s.root_ang_vel,
-                          s.joint_pos, s.joint_vel, s.body_pos, s.body_contact[self.feet])
-
-    def goal(self, limb, position, goal_id="g1", min_speed=0.0, timeout=0.0):
-        why = self.manager.set_goal(GoalType.STRIKE, position, 0.2, limb, min_speed, timeout, goal_id)
-        if self.manager.goal is not None and self.manager.goal.id == goal_id:
-            self.sim.set_goal(self.manager.goal)
-        return why
-
-    def run(self, seconds: float, until=None):
-        for _ in range(int(round(seconds / DT))):
-            self.last_state = self.state()
-            r = self.manager.step(self.last_state)
-            self.events += [(self.sim.time, e) for e in r.events]
-            self.log += r.log
-            if r.reference is not None:
-                self.references.append(r.reference)
-                held = self.sim.root_mode == "reference"
-                self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
-                self.sim.set_root_mode("reference" if r.reference.hold_root else "free")   # root_mode `skill`
-                if held and not r.reference.hold_root:
-                    self.sim.place_on_reference()
-            if r.handover:
-                # As the policy node does: the command is for the state Bob was handed over in.
-                self.handovers.append(self.sim.time)
-                r.targets = self.manager.step(self.state()).targets
-            for e in self.sim.step(r.targets):
-                self.events.append((self.sim.time, e))
-                self.manager.on_event(e.type, e.goal_id, "bob_sim")
-            if until is not None and until():
-                return True
-        return False
-
-    def skills(self):
-        return [e.detail for _, e in self.events if e.type == EventType.SKILL_CHANGED]
+Loop = SkillLoop
 
 
 @pytest.fixture(scope="module")
@@ -310,3 +256,15 @@ def test_a_one_shot_skill_is_left_only_once_its_motion_is_done():
     assert punch_frame >= 36 - 1e-6 and left_at >= 0
     with pytest.raises(PolicySetError, match="leave_from"):
         PolicySet.from_dict({"name": "x", "skills": [{"name": "a", "use": ["walk"], "leave_from": -1}]})
+
+
+def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):
+    from bob_policy.switch_eval import evaluate_switches
+    path = tmp_path / "stand_ins.yaml"
+    path.write_text(yaml.safe_dump({**STAND_INS, "skills": STAND_INS["skills"][:2]}))
+    r = evaluate_switches(str(path), strikes=2, walk_s=1.0, seed=1, log=lambda _: None)
+    assert r["stand_ins"] == ["walk", "spinkick"] and r["strikes"]["spinkick"]["targets"] == 2
+    there, back = r["switches"]["walk -> spinkick"], r["switches"]["spinkick -> walk"]
+    assert there["switches"] == back["switches"] == 2
+    # Stand-ins carry their root and track their reference: a target on its path is hit.
+    assert r["strikes"]["spinkick"]["hits"] >= 1 and r["falls"] == 0

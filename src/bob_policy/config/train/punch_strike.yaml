@@ -23,6 +23,12 @@ env:
     min_speed: 1.5
     weight: 0.3
     weight_ramp_samples: 3.0e6   # imitation first: a strike learned from scratch trades tracking away
+  transitions:
+    # In the app the punch starts from the walk, on its guard frames (policy set: frames [0, 16]).
+    sources:
+      - {clip: deepmimic/walk}
+    frames: [0, 16]
+    fraction: 0.3
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5

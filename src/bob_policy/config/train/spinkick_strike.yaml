@@ -29,6 +29,11 @@ env:
     weight_ramp_samples: 1.0e6   # the task's share grows slowly, so the imitation is not unlearned
     respawn_after_s: 0.6
     miss_after_s: 0.1
+  transitions:
+    # In the app the kick starts from the walk, on the spinkick frame nearest Bob's pose.
+    sources:
+      - {clip: deepmimic/walk}
+    fraction: 0.3
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5

@@ -7,6 +7,14 @@ env:
   episode_start_s: 0.5
   episode_end_s: 20.0
   episode_anneal_samples: 5.0e6
+  transitions:
+    # The strike app hands Bob back to the walk after a kick or a punch (at a planted foot;
+    # the punch once it has recovered its guard, from frame 36): a third of the episodes
+    # start that way, so the walk takes over from them without a fall.
+    sources:
+      - {clip: deepmimic/spinkick}
+      - {clip: deepmimic/punch, frames: [36, 47]}
+    fraction: 0.3
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5
@@ -19,7 +27,7 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 40.0e6
+  max_samples: 40.0e6       # (shipped: 3.56 M from scratch without transitions, then fine-tuned with them)
   max_wall_s: 7200
   seed: 1
   checkpoint_every: 10
