@@ -451,9 +451,13 @@ class SkillManager:
         return result
 
     def _maybe_return(self, s: SkillState) -> None:
-        """A one-shot clip that has played out goes back to the initial skill."""
+        """A one-shot clip that has played out goes back to the initial skill: at its
+        last frame, or at `leave_from` where the skill says its motion is done (the
+        punch's clip steps away at 1.8 m/s after its guard is back)."""
         track = self.controllers[self.current].track
-        if not track.loop and self.frame(s.time) >= track.num_frames - 1 and self.wanted == self.current \
+        done = self.set.skill(self.current).leave_from
+        done = track.num_frames - 1 if done is None else min(done, track.num_frames - 1)
+        if not track.loop and self.frame(s.time) >= done and self.wanted == self.current \
                 and self.current != self.initial:
             self._want(self.initial, s.time)
 

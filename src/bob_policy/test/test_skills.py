@@ -254,6 +254,13 @@ def test_a_one_shot_skill_is_left_only_once_its_motion_is_done():
     punch = [r for r in loop.references if r.skill == "punch"][-1]
     punch_frame = (loop.last_state.time - punch.time) / DT + punch.placement.clip_time_at(punch.time) / DT
     assert punch_frame >= 36 - 1e-6 and left_at >= 0
+    # Unasked, it goes back to the walk from there too, not at the clip's end (frame 64).
+    loop.manager.select("punch")
+    assert loop.run(2.0, until=lambda: loop.manager.current == "punch")
+    punch = loop.references[-1]
+    assert loop.run(2.5, until=lambda: loop.manager.current == "walk")
+    frame = (loop.last_state.time - punch.time + punch.placement.clip_time_at(punch.time)) / DT
+    assert 36 - 1e-6 <= frame < 64              # leave_from, then a planted foot: before the clip ends
     with pytest.raises(PolicySetError, match="leave_from"):
         PolicySet.from_dict({"name": "x", "skills": [{"name": "a", "use": ["walk"], "leave_from": -1}]})
 

@@ -23,6 +23,7 @@ skills:
     # One-shot clip: start it in the guard (frames 0-15), so a switch leaves time for the
     # punch (the hand is fastest at frame 23) and for a target to be sent before it.
     frames: [0, 16]
-    # ... and leave it only once the punch is done and Bob has recovered his guard (the
-    # reference's root is calm from frame 30 to 46; the clip then steps away at 1.8 m/s).
+    # ... and leave it only once the punch is done and Bob has recovered his guard, and
+    # then go back to the walk (the reference's root is calm from frame 30 to 46; the
+    # clip then steps away at 1.8 m/s).
     leave_from: 36
