@@ -13,7 +13,8 @@ state into PD targets from that skill's controller.
 How a switch happens, and why. The manager switches at a safe moment and
 phase-matched, rather than blending PD targets:
   - a skill may say it is not to be left before a frame of its reference
-    (`leave_from`: a one-shot punch finishes and recovers before Bob walks on);
+    (`leave_frames`: a one-shot punch finishes and recovers before Bob walks on; a
+    spinkick is left near its cycle boundary, not landing from the spin);
   - it waits until a foot is planted: planted in the running skill's reference
     now (the clip's own contact labels) and down for Bob too (touching the floor,
     or within `foot_tolerance` of the reference foot's height), or at most
@@ -71,7 +72,7 @@ class SkillSpec:
     use: tuple[str, ...]          # candidates, best first: "<policy>", "policy:<policy>", "clip_tracking:<clip>"
     strike: str = ""              # limb of the strike goals it takes ("" none)
     frames: Optional[tuple[int, int]] = None   # reference frames a switch may start on (default: see match_window)
-    leave_from: Optional[int] = None  # a switch away waits for this reference frame (let a one-shot motion finish)
+    leave_frames: Optional[tuple[int, int]] = None  # [first, end): the frames (of a cycle) it may be left on
 
 
 @dataclass(frozen=True)
@@ -110,17 +111,18 @@ class PolicySet:
         for i, s in enumerate(d.get("skills") or []):
             if not isinstance(s, dict) or not s.get("name") or not s.get("use"):
                 raise PolicySetError(f"{where}: skill {i} needs a name and a `use` list")
-            extra = set(s) - {"name", "use", "strike", "frames", "leave_from"}
+            extra = set(s) - {"name", "use", "strike", "frames", "leave_frames"}
             if extra:
                 raise PolicySetError(f"{where}: skill {s['name']!r}: unknown keys {sorted(extra)}")
             use = (s["use"],) if isinstance(s["use"], str) else tuple(str(u) for u in s["use"])
             frames = tuple(int(f) for f in s["frames"]) if s.get("frames") is not None else None
             if frames is not None and (len(frames) != 2 or not 0 <= frames[0] < frames[1]):
                 raise PolicySetError(f"{where}: skill {s['name']!r}: frames must be [first, end) with first < end")
-            leave_from = s.get("leave_from")
-            if leave_from is not None and (not isinstance(leave_from, int) or leave_from < 0):
-                raise PolicySetError(f"{where}: skill {s['name']!r}: leave_from must be a frame number >= 0")
-            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames, leave_from))
+            leave = tuple(int(f) for f in s["leave_frames"]) if s.get("leave_frames") is not None else None
+            if leave is not None and (len(leave) != 2 or not 0 <= leave[0] < leave[1]):
+                raise PolicySetError(f"{where}: skill {s['name']!r}: leave_frames must be [first, end) "
+                                     "with first < end")
+            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames, leave))
         if not skills:
             raise PolicySetError(f"{where}: no skills")
         names = [s.name for s in skills]
@@ -452,11 +454,11 @@ class SkillManager:
 
     def _maybe_return(self, s: SkillState) -> None:
         """A one-shot clip that has played out goes back to the initial skill: at its
-        last frame, or at `leave_from` where the skill says its motion is done (the
-        punch's clip steps away at 1.8 m/s after its guard is back)."""
+        last frame, or from the first of its `leave_frames` where the skill says its
+        motion is done (the punch's clip steps away at 1.8 m/s after its guard is back)."""
         track = self.controllers[self.current].track
-        done = self.set.skill(self.current).leave_from
-        done = track.num_frames - 1 if done is None else min(done, track.num_frames - 1)
+        leave = self.set.skill(self.current).leave_frames
+        done = track.num_frames - 1 if leave is None else min(leave[0], track.num_frames - 1)
         if not track.loop and self.frame(s.time) >= done and self.wanted == self.current \
                 and self.current != self.initial:
             self._want(self.initial, s.time)
@@ -475,12 +477,14 @@ class SkillManager:
 
     def _safe(self, s: SkillState) -> bool:
         sw = self.set.switch
-        leave_from = self.set.skill(self.current).leave_from
-        if leave_from is not None and self.frame(s.time) < leave_from:
-            # The running motion is not done (a punch mid-lunge): hold it, and let the
-            # wait for a planted foot (and max_wait) start once it is.
-            self.wanted_since = s.time
-            return False
+        leave = self.set.skill(self.current).leave_frames
+        if leave is not None:
+            i = int(self.controllers[self.current].index(self.frame(s.time)))
+            if not leave[0] <= i < leave[1]:
+                # Not a moment to leave it (a punch mid-lunge, a kick landing from its spin):
+                # hold it, and let the wait for a planted foot (and max_wait) start there.
+                self.wanted_since = s.time
+                return False
         return (not sw.planted_foot) or s.time - self.wanted_since >= sw.max_wait - 1e-9 or self._planted(s)
 
     def _start_episode(self, s: SkillState, result: StepResult) -> None:

@@ -244,7 +244,7 @@ def test_a_one_shot_skill_is_left_only_once_its_motion_is_done():
         "name": "punching", "initial": "walk",
         "skills": [{"name": "walk", "use": ["clip_tracking:deepmimic/walk"]},
                    {"name": "punch", "use": ["clip_tracking:deepmimic/punch"], "strike": "right_hand",
-                    "frames": [0, 16], "leave_from": 36}]})
+                    "frames": [0, 16], "leave_frames": [36, 65]}]})
     loop = Loop(pset)
     loop.manager.select("punch")
     assert loop.run(1.5, until=lambda: loop.manager.current == "punch")
@@ -260,9 +260,9 @@ def test_a_one_shot_skill_is_left_only_once_its_motion_is_done():
     punch = loop.references[-1]
     assert loop.run(2.5, until=lambda: loop.manager.current == "walk")
     frame = (loop.last_state.time - punch.time + punch.placement.clip_time_at(punch.time)) / DT
-    assert 36 - 1e-6 <= frame < 64              # leave_from, then a planted foot: before the clip ends
-    with pytest.raises(PolicySetError, match="leave_from"):
-        PolicySet.from_dict({"name": "x", "skills": [{"name": "a", "use": ["walk"], "leave_from": -1}]})
+    assert 36 - 1e-6 <= frame < 64              # leave_frames, then a planted foot: before the clip ends
+    with pytest.raises(PolicySetError, match="leave_frames"):
+        PolicySet.from_dict({"name": "x", "skills": [{"name": "a", "use": ["walk"], "leave_frames": [5, 5]}]})
 
 
 def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):

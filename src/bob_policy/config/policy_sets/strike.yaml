@@ -17,6 +17,9 @@ skills:
   - name: spinkick
     use: [spinkick_strike, clip_tracking:deepmimic/spinkick]
     strike: right_foot        # takes strike goals for this limb (TaskGoal.limb)
+    # Left near its cycle boundary (the original work switches skills there), on the
+    # wind-up's planted left foot (frames 2-7), not while landing from the spin.
+    leave_frames: [0, 8]
   - name: punch
     use: [punch_strike, clip_tracking:deepmimic/punch]
     strike: right_hand
@@ -26,4 +29,4 @@ skills:
     # ... and leave it only once the punch is done and Bob has recovered his guard, and
     # then go back to the walk (the reference's root is calm from frame 30 to 46; the
     # clip then steps away at 1.8 m/s).
-    leave_from: 36
+    leave_frames: [36, 65]

@@ -8,12 +8,12 @@ env:
   episode_end_s: 20.0
   episode_anneal_samples: 5.0e6
   transitions:
-    # The strike app hands Bob back to the walk after a kick or a punch, at a planted foot
-    # (the spinkick's are frames 2-7 and 33-35; the punch's guard, once it is back, 36-46):
-    # 40 % of the episodes start that way, so the walk takes over from them without a fall.
+    # The strike app hands Bob back to the walk after a kick or a punch, where the policy
+    # set lets it (leave_frames) and a foot is planted: the spinkick's wind-up (frames
+    # 2-7), the punch's guard once it is back (36-46). 40 % of the episodes start that
+    # way, so the walk takes over from them without a fall.
     sources:
       - {clip: deepmimic/spinkick, frames: [2, 8]}
-      - {clip: deepmimic/spinkick, frames: [33, 36]}
       - {clip: deepmimic/punch, frames: [36, 47]}
     fraction: 0.4
 ppo:
