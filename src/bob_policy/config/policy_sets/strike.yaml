@@ -27,6 +27,6 @@ skills:
     # punch (the hand is fastest at frame 23) and for a target to be sent before it.
     frames: [0, 16]
     # ... and leave it only once the punch is done and Bob has recovered his guard, and
-    # then go back to the walk (the reference's root is calm from frame 30 to 46; the
-    # clip then steps away at 1.8 m/s).
-    leave_frames: [36, 65]
+    # then go back to the walk (the reference's root is calm from frame 30 to 46, the
+    # trained punch's from about 39; the clip then steps away at 1.8 m/s).
+    leave_frames: [39, 46]

@@ -10,12 +10,14 @@ env:
   transitions:
     # The strike app hands Bob back to the walk after a kick or a punch, where the policy
     # set lets it (leave_frames) and a foot is planted: the spinkick's wind-up (frames
-    # 2-7), the punch's guard once it is back (36-46). 40 % of the episodes start that
-    # way, so the walk takes over from them without a fall.
+    # 2-7), the punch's guard once it is back (39-45). 40 % of the episodes start that
+    # way, with the root's speed off by up to 0.3 m/s (the punch policy is still moving
+    # there when its reference is not), so the walk takes over without a fall.
     sources:
       - {clip: deepmimic/spinkick, frames: [2, 8]}
-      - {clip: deepmimic/punch, frames: [36, 47]}
+      - {clip: deepmimic/punch, frames: [39, 46]}
     fraction: 0.4
+    velocity_noise: 0.3
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5

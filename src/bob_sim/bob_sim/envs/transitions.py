@@ -38,6 +38,8 @@ class TransitionConfig:
     fraction: float = 0.3                 # of episode starts
     frames: Optional[tuple] = None        # own frames a switch may start on; default: all (a loop), first half
     velocity_weight: float = 0.1          # as the policy set's switch.velocity_weight
+    velocity_noise: float = 0.0           # m/s, uniform per horizontal axis, added to Bob's root velocity:
+                                          # the policy handing over is not on its reference either
 
     @classmethod
     def from_dict(cls, d: dict) -> "TransitionConfig":
@@ -93,7 +95,9 @@ class TransitionStarts:
             state["root_pos"].append([own.root_pos[f, 0], own.root_pos[f, 1], src.root_pos[k, 2]])
             state["root_quat"].append(quat)
             state["joint_pos"].append(src.joint_pos[k])
-            state["root_lin_vel"].append(rotate_yaw(turn, src.root_lin_vel[k]))
+            noise = np.zeros(3)
+            noise[:2] = self.rng.uniform(-self.cfg.velocity_noise, self.cfg.velocity_noise, size=2)
+            state["root_lin_vel"].append(rotate_yaw(turn, src.root_lin_vel[k]) + noise)
             state["root_ang_vel"].append(quat_rotate(quat_conj(quat), rotate_yaw(turn, src.root_ang_vel[k])))
             state["joint_vel"].append(src.joint_vel[k])
         return frames, {k: np.array(v, dtype=float) for k, v in state.items()}
