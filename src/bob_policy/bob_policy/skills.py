@@ -479,8 +479,11 @@ class SkillManager:
         sw = self.set.switch
         leave = self.set.skill(self.current).leave_frames
         if leave is not None:
-            i = int(self.controllers[self.current].index(self.frame(s.time)))
-            if not leave[0] <= i < leave[1]:
+            c = self.controllers[self.current]
+            i = int(c.index(self.frame(s.time)))
+            # A loop comes back to its window every cycle; a one-shot clip past it never
+            # will, so there any later frame does.
+            if not (leave[0] <= i < leave[1] or (not c.track.loop and i >= leave[0])):
                 # Not a moment to leave it (a punch mid-lunge, a kick landing from its spin):
                 # hold it, and let the wait for a planted foot (and max_wait) start there.
                 self.wanted_since = s.time
