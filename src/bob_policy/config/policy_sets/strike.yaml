@@ -26,7 +26,8 @@ skills:
     # One-shot clip: start it in the guard (frames 0-15), so a switch leaves time for the
     # punch (the hand is fastest at frame 23) and for a target to be sent before it.
     frames: [0, 16]
-    # ... and leave it only once the punch is done and Bob has recovered his guard, and
-    # then go back to the walk (the reference's root is calm from frame 30 to 46, the
-    # trained punch's from about 39; the clip then steps away at 1.8 m/s).
-    leave_frames: [39, 46]
+    # ... and leave it only once the punch is done, then go back to the walk: from frame
+    # 50, where the clip steps away and the trained punch is upright and moving, like a
+    # walker. Measured with ./bob eval-switches (16 strikes, seed 0): punch -> walk fell
+    # 4 times in 10 leaving at 50-64, 10 in 10 leaving at 39-45 in the calm guard.
+    leave_frames: [50, 65]
