@@ -27,10 +27,15 @@ STAND_INS = {
     ]}
 
 
-def test_the_shipped_policy_set_loads():
-    pset = load_policy_set("strike")
+@pytest.mark.parametrize("name", ["strike", "strike_trained"])
+def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
+    pset = load_policy_set(name)
     assert pset.names[:2] == ["walk", "spinkick"] and pset.initial == "walk"
     assert pset.skill("spinkick").strike == "right_foot" and pset.skill("punch").frames == (0, 16)
+    # Every shipped policy a set names is there: nothing falls back for want of a file.
+    for spec in pset.skills:
+        r = resolve_skill(spec)
+        assert not r.stand_in, (spec.name, r.notes)
 
 
 @pytest.mark.parametrize("change, message", [
