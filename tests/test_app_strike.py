@@ -177,7 +177,9 @@ def test_the_evaluation_shows_the_hits_events_and_skill_timeline(run, tmp_path):
     kick = next(a for a in strike["list"] if a["id"] == "kick1")
     assert kick["skill"] == "spinkick" and 0 < kick["time_to_hit"] < 0.5 and kick["speed"] >= 1.5
     step = next(a for a in strike["list"] if a["id"] == "step1")
-    assert step["skill"] == "step" and 1.0 < step["time_to_hit"] < 3.5      # the next swing 2 s ahead or more
+    # Placed 2 s ahead of the test's latest state; the goal is not stamped, so it takes
+    # effect when it arrives, and on a loaded machine that is later: up to 2 s less.
+    assert step["skill"] == "step" and 0 < step["time_to_hit"] < 3.5 and step["speed"] >= 0.5
     assert report.falls == 0 and report.events["HIT"] == 2
     for reason in ("no_such_walk_policy", "unknown skill 'fly'", "not one-hot", "exactly one", "out of range",
                    "NaN", "strikes with"):
