@@ -165,50 +165,52 @@ class StrikeTask:
     def update(self, body_pos: np.ndarray, body_quat: np.ndarray, body_linvel: np.ndarray,
                body_angvel: np.ndarray, frames: np.ndarray):
         """(task reward, newly hit) for every world after a control step to absolute
-        reference `frames`. The body arrays are (N, B, ...) after the step, or
-        (N, S, B, ...) after each of its S physics steps: hits are judged at every
-        physics step, since a kicking foot crosses a 20 cm target in one control step.
-        A hit is any limb point inside the sphere moving toward its centre at
-        `min_speed` or more, the point's own velocity (body velocity plus rotation),
-        as the simulator's goal monitor judges it. A target unhit `miss_after_s` after
-        its moment (missed, or a one-shot clip started after its strike) pays nothing
-        until it is replaced: with a target per kick, the time between a strike and
-        the next target is all that tells a hit (1) from a near miss (the shaping,
-        about 0.9), so a miss must cost there."""
+        reference `frames`. The body arrays are (N, S, B, ...), after each of the
+        control step's S physics steps: hits are judged at every physics step, since a
+        kicking foot crosses a 20 cm target in one control step. A hit is any limb
+        point inside the sphere moving toward its centre at `min_speed` or more, the
+        point's own velocity (body velocity plus rotation); a forbidden body touching
+        the target first fails it: both as the simulator's goal monitor judges them.
+        A target unhit `miss_after_s` after its moment (missed, or a one-shot clip
+        started after its strike) pays nothing until it is replaced: with a target per
+        kick, the time between a strike and the next target is all that tells a hit
+        (1) from a near miss (the shaping, about 0.9), so a miss must cost there."""
         c = self.cfg
-        if body_pos.ndim == 3:
-            body_pos, body_quat = body_pos[:, None], body_quat[:, None]
-            body_linvel, body_angvel = body_linvel[:, None], body_angvel[:, None]
+        steps = body_pos.shape[1]
         gone = frames > self.strike_at + self.respawn_frames
         late = frames > self.strike_at + self.miss_frames
-        new_hit = np.zeros(self.n, dtype=bool)
-        nearest = np.full(self.n, np.inf)          # over the physics steps: a sweep past the target counts
-        for s in range(body_pos.shape[1]):
-            # As the simulator's monitor: a forbidden body touching the target fails it first.
-            body = self._distances(body_pos[:, s], body_quat[:, s], self.forbidden_body, self.forbidden_local)[0]
-            self.failed |= ~self.hit & ~new_hit & np.any(body <= c.radius + self.forbidden_thick, axis=1)
-            d, speed = self._points(body_pos[:, s], body_quat[:, s], body_linvel[:, s], body_angvel[:, s])
-            new_hit |= ~self.hit & ~self.failed & ~gone & np.any((d <= c.radius) & (speed >= self.min_speed), axis=1)
-            nearest = np.minimum(nearest, d.min(1))
+        # All physics steps at once; then which came first per world, a touch or a hit.
+        touch = np.any(self._distances(body_pos, body_quat, self.forbidden_body, self.forbidden_local)[0]
+                       <= c.radius + self.forbidden_thick, axis=-1)                        # (N, S)
+        d, speed = self._points(body_pos, body_quat, body_linvel, body_angvel)             # (N, S, P)
+        strikes = np.any((d <= c.radius) & (speed >= self.min_speed), axis=-1) & ~gone[:, None]
+        first_touch = np.where(touch.any(1), touch.argmax(1), steps)
+        first_hit = np.where(strikes.any(1), strikes.argmax(1), steps)
+        open_ = ~self.hit & ~self.failed
+        new_hit = open_ & (first_hit < first_touch)          # a touch in the same physics step fails it
+        self.failed |= ~self.hit & (first_touch < steps) & (first_touch <= first_hit)
         self.hit |= new_hit
+        nearest = d.min(axis=(1, 2))                         # over the physics steps: a sweep past counts
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
         reward = np.where((late | self.failed) & ~self.hit, 0.0, reward)
         return reward, new_hit
 
     def _distances(self, body_pos, body_quat, point_body, point_local):
-        """(N, P) distances of body-fixed points to the target centre, the vectors to
-        it, and the points' offsets from their bodies' origins."""
-        q = body_quat[:, point_body]
+        """(N, ..., P) distances of body-fixed points to the target centre, the vectors
+        to it, and the points' offsets from their bodies' origins; the body arrays are
+        (N, ..., B, k)."""
+        q = body_quat[..., point_body, :]
         arm = quat_rotate(q, np.broadcast_to(point_local, q.shape[:-1] + (3,)))
-        to_target = self.target[:, None, :] - (body_pos[:, point_body] + arm)
-        return np.linalg.norm(to_target, axis=2), to_target, arm
+        target = self.target.reshape((self.n,) + (1,) * (body_pos.ndim - 2) + (3,))
+        to_target = target - (body_pos[..., point_body, :] + arm)
+        return np.linalg.norm(to_target, axis=-1), to_target, arm
 
     def _points(self, body_pos, body_quat, body_linvel, body_angvel):
-        """(N, P) distance of every limb point to the target centre, and the point's
-        speed toward the centre."""
+        """(N, ..., P) distance of every limb point to the target centre, and the
+        point's speed toward the centre."""
         dist, to_target, arm = self._distances(body_pos, body_quat, self.point_body, self.point_local)
-        vel = body_linvel[:, self.point_body] + cross(body_angvel[:, self.point_body], arm)
-        return dist, (vel * to_target).sum(2) / np.maximum(dist, 1e-6)
+        vel = body_linvel[..., self.point_body, :] + cross(body_angvel[..., self.point_body, :], arm)
+        return dist, (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
         rel = rotate_yaw(-heading(root_quat), self.target - root_pos)
