@@ -26,13 +26,12 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
 
+from bob_description.ros_node import run_node
 from bob_description.kinematics import UrdfKinematics
 from bob_description.model import default_urdf_path
 from bob_description.ros_tf import tf_tree
@@ -149,21 +148,7 @@ class RetargetNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = RetargetNode()
-    except Exception as exc:  # a bad parameter: say so and exit non-zero
-        print(f"bob_retarget: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(RetargetNode, "bob_retarget", args, failure_code=1)
 
 
 if __name__ == "__main__":

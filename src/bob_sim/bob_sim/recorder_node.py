@@ -12,9 +12,9 @@ import signal
 import sys
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+from bob_description.ros_node import run_node
 
 from . import topics
 from .bag import BagRecorder
@@ -55,25 +55,16 @@ def _interrupt(*_) -> None:
     raise KeyboardInterrupt
 
 
-def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except Exception as exc:
-        print(f"bob_recorder: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
+def _make() -> RecorderNode:
+    node = RecorderNode()
     # SIGTERM (what a process manager sends) ends the run like Ctrl-C: close the bag.
+    # Set after rclpy.init, which installs its own handlers.
     signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
-    finally:
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return node
+
+
+def main(args=None) -> int:
+    return run_node(_make, "bob_recorder", args, on_exit=RecorderNode.close)
 
 
 if __name__ == "__main__":

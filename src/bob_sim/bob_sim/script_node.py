@@ -12,10 +12,9 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from bob_description.ros_node import run_node
 from bob_description.ros_tf import stamp, stamp_to_sec
 from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, TaskGoal
 
@@ -110,21 +109,7 @@ class ScriptNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = ScriptNode()
-    except ValueError as exc:        # a bad parameter or script (ScriptError): say so, exit non-zero
-        print(f"bob_script: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(ScriptNode, "bob_script", args)
 
 
 if __name__ == "__main__":
