@@ -20,20 +20,17 @@ from typing import Optional
 
 import numpy as np
 
-from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
+from bob_sim.envs.imitation import ImitationEnv
 
 from .checkpoint import CheckpointError, read_meta, save_checkpoint
-from .policy import LoadedPolicy
+from .policy import LoadedPolicy, policy_env_config
 
 
 def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Optional[Path] = None,
              sheet: Optional[Path] = None) -> dict:
     meta = read_meta(folder)
-    env_cfg = dict(meta["config"]["env"])
-    env_cfg.pop("reward", None)
-    cfg = ImitationConfig.from_dict({**env_cfg, "num_envs": episodes, "episode_start_s": seconds + 1,
-                                     "episode_end_s": seconds + 1})
-    env = ImitationEnv(cfg)
+    env = ImitationEnv(policy_env_config(meta, num_envs=episodes, episode_start_s=seconds + 1,
+                                         episode_end_s=seconds + 1))
     policy = LoadedPolicy(folder, env.num_obs, list(env.layout.joint_names))
     span = env.ref.num_frames
     if env.strike is not None and not env.ref.loop:

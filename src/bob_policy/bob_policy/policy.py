@@ -47,3 +47,11 @@ def clip_from_meta(folder: Path) -> str:
         return meta["clip"]["name"]
     except KeyError:
         raise CheckpointError(f"{folder}: metadata names no clip") from None
+
+
+def policy_env_config(meta: dict, **overrides):
+    """The env a policy trained in (clip, task, action scale), without what only
+    training uses (its reward weights, transition starts), with `overrides`."""
+    from bob_sim.envs.imitation import ImitationConfig
+    env = {k: v for k, v in meta["config"]["env"].items() if k not in ("reward", "transitions")}
+    return ImitationConfig.from_dict({**env, **overrides})

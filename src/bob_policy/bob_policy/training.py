@@ -29,6 +29,7 @@ from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 
 from .checkpoint import (CheckpointError, check_compatible, load_into, load_optimizer, read_meta, save_checkpoint,
                          warm_start)
+from .handover import record_handover_states
 from .ppo.algorithm import PPO, PPOConfig
 from .ppo.networks import ActorCritic
 from .ppo.storage import RolloutStorage
@@ -90,7 +91,8 @@ class Trainer:
         torch.manual_seed(cfg.run.seed)
         np.random.seed(cfg.run.seed)
         torch.set_num_threads(cfg.run.torch_threads)
-        self.env = ImitationEnv(cfg.env, nthread=cfg.run.physics_threads or None)
+        nthread = cfg.run.physics_threads or None
+        self.env = ImitationEnv(cfg.env, nthread=nthread, record_policy=lambda source: self._record(source, nthread))
         p = cfg.ppo
         self.model = ActorCritic(self.env.num_obs, self.env.num_actions, p.actor_hidden, p.critic_hidden, p.init_std)
         self.ppo = PPO(self.model, p)
@@ -105,6 +107,12 @@ class Trainer:
             print(f"[train] warm start from {init} ({n} of {self.env.num_obs} observations)", flush=True)
         from torch.utils.tensorboard import SummaryWriter
         self.tb = SummaryWriter(str(self.out / "tb"))
+
+    def _record(self, source, nthread):
+        states = record_handover_states(source, seed=self.cfg.run.seed, nthread=nthread)
+        print(f"[train] handover states from policy {source.policy} on frames {source.frames}: {len(states)}",
+              flush=True)
+        return states
 
     def _resume(self) -> None:
         folder = self.out / "latest"

@@ -194,7 +194,7 @@ def test_a_strike_policy_sees_and_acts_as_in_training(strike_policy):
     assert skill.takes_strike and skill.policy.meta["observation"]["size"] == skill.obs.size + 4
     frame = 9
     obs_env = env.reset_at(np.array([frame]))[0]
-    cur = env._current()
+    cur = env.bob_state()
     target, hit = env.strike.target[0].copy(), bool(env.strike.hit[0])
     # The same moment seen in a world where the clip was placed elsewhere, turned:
     p = Placement(frame * DT, 4.0, 1.1, np.array([2.0, -1.0, 0.0]))

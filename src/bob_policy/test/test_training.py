@@ -141,3 +141,36 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     assert 6 <= s["targets"] <= 18 and 0 <= s["hits"] <= s["targets"]
     assert s["hit_rate"] == pytest.approx(s["hits"] / s["targets"])
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
+
+
+def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys):
+    """A transition source that is a policy: its rollout states on the given frames,
+    recorded by the trainer, become the follower's episode starts."""
+    from bob_policy.handover import record_handover_states
+    from bob_sim.envs.transitions import TransitionSource
+    _, out = tiny_run
+    states = record_handover_states(TransitionSource(policy=str(out / "latest"), frames=(0, 10), seconds=1.0),
+                                    episodes=8, seed=1)
+    assert len(states) > 0 and states.body_pos.shape == (len(states), 15, 3)
+    assert np.all(np.isfinite(states.joint_pos)) and np.all(states.root_pos[:, 2] > 0.3)
+    # Bob's state under the policy, not the clip's: no state is a reference frame.
+    from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
+    probe = ImitationEnv(ImitationConfig(clip="walk", num_envs=1))
+    ref = probe.ref
+    probe.close()
+    gap = np.abs(states.joint_pos[:, None, :] - ref.joint_pos[None]).max(-1).min(-1)
+    assert np.all(gap > 1e-6)
+    # Shorter than the warm-up: nothing to hand over from, and the env says so.
+    with pytest.raises(ValueError, match="no states"):
+        follower = tmp_path / "follower.yaml"
+        follower.write_text(yaml.safe_dump({
+            "name": "follower", "env": {"clip": "deepmimic/punch", "num_envs": 4, "transitions": {
+                "sources": [{"policy": str(out / "latest"), "seconds": 0.1}], "fraction": 1.0}},
+            "ppo": {"steps_per_env": 8, "epochs": 1, "num_minibatches": 1, "actor_hidden": [16],
+                    "critic_hidden": [16]},
+            "run": {"max_samples": 32, "seed": 2, "torch_threads": 1}}))
+        Trainer(TrainConfig.load(follower), tmp_path / "none")
+    follower.write_text(follower.read_text().replace("seconds: 0.1", "seconds: 1.0"))
+    Trainer(TrainConfig.load(follower), tmp_path / "run").train("test")
+    assert "handover states from policy" in capsys.readouterr().out
+    assert read_meta(tmp_path / "run" / "latest")["training"]["samples"] == 32

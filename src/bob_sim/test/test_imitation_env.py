@@ -194,7 +194,7 @@ def test_transition_starts_hand_bob_over_as_a_switch_does():
         env.reset()
         assert np.all((env.frame >= 0) & (env.frame < 16))
         lay, a = env.layout, env.layout.root_qpos
-        walk = env.transitions.sources[0][0]
+        walk = env.transitions.sources[0]
         q = env.world.qpos
         for i in range(16):
             # Bob is in a pose of the walk (which one: the nearest to the punch's frame) ...
@@ -211,3 +211,40 @@ def test_transition_starts_hand_bob_over_as_a_switch_does():
         env.close()
     with pytest.raises(ValueError, match="sources"):
         ImitationConfig.from_dict({"clip": "walk", "transitions": {"fraction": 0.5}})
+
+
+def test_transition_sources_are_a_clip_or_a_recorded_policy():
+    from bob_sim.envs.transitions import HandoverStates
+    with pytest.raises(ValueError, match="a clip or a policy"):
+        ImitationConfig.from_dict({"clip": "walk", "transitions": {"sources": [{"frames": [0, 4]}]}})
+    with pytest.raises(ValueError, match="a clip or a policy"):
+        ImitationConfig.from_dict({"clip": "walk", "transitions": {"sources": [{"clip": "walk", "policy": "walk"}]}})
+    cfg = ImitationConfig.from_dict({"clip": "deepmimic/punch", "num_envs": 4, "seed": 2,
+                                     "transitions": {"sources": [{"policy": "walk", "frames": [3, 9]}],
+                                                     "fraction": 1.0, "frames": [0, 16]}})
+    with pytest.raises(ValueError, match="recorded first"):
+        ImitationEnv(cfg)
+    # A recorder's states are what Bob is handed over in: here the walk's frames 3-8, 5 cm lower.
+    asked = []
+
+    def record(source):
+        asked.append(source)
+        probe = ImitationEnv(ImitationConfig(clip="deepmimic/walk", num_envs=1))
+        states = HandoverStates.from_track(probe.ref, range(3, 9))
+        probe.close()
+        states.root_pos = states.root_pos - [0.0, 0.0, 0.05]
+        return states
+    env = ImitationEnv(cfg, record_policy=record)
+    try:
+        assert [s.policy for s in asked] == ["walk"] and tuple(asked[0].frames) == (3, 9)
+        env.reset()
+        given = env.transitions.sources[0]
+        q, lay = env.world.qpos, env.layout
+        for i in range(4):
+            k = np.argmin(np.abs(given.joint_pos - q[i, lay.qpos_idx]).max(axis=1))
+            assert np.abs(given.joint_pos[k] - q[i, lay.qpos_idx]).max() < 1e-9
+            assert q[i, lay.root_qpos + 2] == pytest.approx(given.root_pos[k, 2])
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="no states"):
+        ImitationEnv(cfg, record_policy=lambda s: HandoverStates.from_track(env.ref, []))

@@ -24,11 +24,14 @@ env:
     weight: 0.3
     weight_ramp_samples: 3.0e6   # imitation first: a strike learned from scratch trades tracking away
   transitions:
-    # In the app the punch starts from the walk, on its guard frames (policy set: frames [0, 16]).
+    # In the app the punch starts from the walk, on its guard frames (policy set: frames
+    # [0, 16]): from the walk policy's own states (bob_policy.handover), as the app's are.
+    # (The first 8.68 M samples handed over from the walk clip's states.)
     sources:
-      - {clip: deepmimic/walk}
+      - {policy: walk}
     frames: [0, 16]
-    fraction: 0.3
+    fraction: 0.4
+    velocity_noise: 0.2
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5

@@ -9,15 +9,17 @@ env:
   episode_anneal_samples: 5.0e6
   transitions:
     # The strike app hands Bob back to the walk after a kick or a punch, where the policy
-    # set lets it (leave_frames) and a foot is planted: the spinkick's wind-up (frames
-    # 2-7), the punch's guard once it is back (39-45). 40 % of the episodes start that
-    # way, with the root's speed off by up to 0.3 m/s (the punch policy is still moving
-    # there when its reference is not), so the walk takes over without a fall.
+    # sets let it (leave_frames): the spinkick's wind-up (frames 0-7), the punch once it
+    # steps away (50-64). The handover states are the trained strike policies' own, as
+    # the app's are (bob_policy.handover), and the clip kick's for the stand-in in the
+    # `strike` set. 40 % of the episodes start that way, the root's speed off by up to
+    # 0.2 m/s on top, so the walk takes over without a fall.
     sources:
-      - {clip: deepmimic/spinkick, frames: [2, 8]}
-      - {clip: deepmimic/punch, frames: [39, 46]}
+      - {policy: punch_strike, frames: [50, 65]}
+      - {policy: spinkick_strike, frames: [0, 8]}
+      - {clip: deepmimic/spinkick, frames: [0, 8]}
     fraction: 0.4
-    velocity_noise: 0.3
+    velocity_noise: 0.2
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
   epochs: 5
@@ -30,7 +32,7 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 40.0e6       # (shipped: 3.56 M from scratch without transitions, then fine-tuned with them)
+  max_samples: 12.5e6       # shipped: 3.56 M from scratch, 5.9 M with clip transition starts, then policy ones
   max_wall_s: 7200
   seed: 1
   checkpoint_every: 10

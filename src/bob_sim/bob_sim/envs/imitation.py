@@ -29,7 +29,7 @@ from .observations import ObservationBuilder
 from .reference import ReferenceTrack
 from .rotations import heading, quat_angle, quat_conj, quat_mul, quat_rotate, rotate_yaw
 from .strike import StrikeConfig, StrikeTask
-from .transitions import TransitionConfig, TransitionStarts
+from .transitions import PolicyRecorder, TransitionConfig, TransitionStarts
 
 # DeepMimic's per-joint weights of the pose and velocity terms (humanoid3d/bob.txt "DiffWeight").
 JOINT_WEIGHTS = {"chest": 0.5, "neck": 0.3, "hip": 0.5, "knee": 0.3, "ankle": 0.2, "shoulder": 0.3, "elbow": 0.2}
@@ -79,7 +79,8 @@ class ImitationConfig:
 
 
 class ImitationEnv:
-    def __init__(self, config: ImitationConfig, world: Optional[WorldConfig] = None, nthread: Optional[int] = None):
+    def __init__(self, config: ImitationConfig, world: Optional[WorldConfig] = None, nthread: Optional[int] = None,
+                 record_policy: Optional[PolicyRecorder] = None):
         self.cfg = config
         self.world = BatchWorld(config.num_envs, world, nthread=nthread)
         w = self.world
@@ -94,7 +95,7 @@ class ImitationEnv:
                        if config.strike else None)
         self.num_obs = self.obs_builder.size + (self.strike.obs_size if self.strike else 0)
         self.transitions = (TransitionStarts(config.transitions, self.ref, w.model, self.layout, w.control_dt,
-                                             self.rng) if config.transitions else None)
+                                             self.rng, record_policy) if config.transitions else None)
         names = self.layout.joint_names
         self.joint_w = np.array([next(v for k, v in JOINT_WEIGHTS.items() if k in n) for n in names])
         self.ee_idx = np.array([self.layout.body_names.index(n) for n in END_EFFECTORS])
@@ -132,7 +133,7 @@ class ImitationEnv:
 
         # Bob's and the reference's state, and both in the heading frame, once per step:
         # the reward terms and the tracking error share them.
-        cur, ref = self._current(), self._reference()
+        cur, ref = self.bob_state(), self._reference()
         cur["local"] = self._root_relative(cur["body_pos"], cur["root_pos"], cur["root_quat"])
         ref["local"] = self._root_relative(ref["body_pos"], ref["root_pos"], ref["root_quat"])
         terms = self.reward_terms(cur, ref)
@@ -222,7 +223,8 @@ class ImitationEnv:
         q = self.world.qpos
         return np.concatenate([obs, self.strike.observe(q[:, a:a + 3], q[:, a + 3:a + 7])], axis=1)
 
-    def _current(self):
+    def bob_state(self) -> dict:
+        """Bob's state per world (root angular velocity in the world frame)."""
         w, lay, s = self.world, self.layout, self.world.sensor_layout
         qpos, qvel, sens = w.qpos, w.qvel, w.sensors
         a = lay.root_qpos
@@ -242,7 +244,7 @@ class ImitationEnv:
                     body_pos=r.body_pos[i] + off[:, None, :], com_vel=r.com_vel[i])
 
     def reward_terms(self, cur: dict, ref: dict) -> dict[str, np.ndarray]:
-        """DeepMimic's terms from `_current()` and `_reference()` (with "local": the
+        """DeepMimic's terms from `bob_state()` and `_reference()` (with "local": the
         bodies in the heading frame)."""
         sc = self.cfg.reward.scales
         w = self.joint_w / self.joint_w.sum()

@@ -9,11 +9,17 @@ a handover instead: Bob in a state of another clip's reference, the own referenc
 started on the frame the manager would pick (same matcher), placed on Bob (same
 heading, same spot), so the policy learns to take over from the skills it
 follows in the app.
+
+A source is either a clip (its reference states) or, closer to the app, a
+trained policy: the states Bob is actually in when that policy runs, which sit
+lower and move faster than its clip (the punch policy's pelvis is 8 cm below the
+punch clip's at the same frames). Recording a policy needs the trainer's side
+(bob_policy.handover); this module takes the recorded states as data.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -28,8 +34,42 @@ from .rotations import heading, quat_conj, quat_mul, quat_rotate, rotate_yaw, ya
 
 @dataclass
 class TransitionSource:
-    clip: str
-    frames: Optional[tuple] = None        # [first, end) of its frames to hand over from; default: all
+    clip: Optional[str] = None            # hand over from this clip's reference states ...
+    policy: Optional[str] = None          # ... or from this policy's own (a shipped name or a checkpoint folder)
+    frames: Optional[tuple] = None        # [first, end) of its reference frames to hand over from; default: all
+    seconds: float = 4.0                  # a policy source: how long each recording episode runs
+
+    def __post_init__(self):
+        if (self.clip is None) == (self.policy is None):
+            raise ValueError(f"env.transitions.sources: give a clip or a policy, not {self}")
+        if self.seconds <= 0:
+            raise ValueError(f"env.transitions.sources: seconds must be positive, got {self.seconds}")
+
+
+@dataclass
+class HandoverStates:
+    """States Bob may be handed over in: root (world frame; angular velocity in the
+    world frame too), joints, and body positions for the frame matcher."""
+    root_pos: np.ndarray        # (N, 3)
+    root_quat: np.ndarray       # (N, 4)
+    joint_pos: np.ndarray       # (N, J)
+    root_lin_vel: np.ndarray    # (N, 3)
+    root_ang_vel: np.ndarray    # (N, 3)
+    joint_vel: np.ndarray       # (N, J)
+    body_pos: np.ndarray        # (N, B, 3)
+
+    def __len__(self) -> int:
+        return len(self.root_pos)
+
+    @classmethod
+    def from_track(cls, track: ReferenceTrack, frames) -> "HandoverStates":
+        f = np.asarray(frames, dtype=int)
+        return cls(track.root_pos[f], track.root_quat[f], track.joint_pos[f], track.root_lin_vel[f],
+                   track.root_ang_vel[f], track.joint_vel[f], track.body_pos[f])
+
+
+# Records a policy source's states; bob_policy.handover.record_handover_states is the one in use.
+PolicyRecorder = Callable[[TransitionSource], HandoverStates]
 
 
 @dataclass
@@ -53,7 +93,9 @@ class TransitionConfig:
         return cfg
 
 
-def _window(frames: Optional[tuple], track: ReferenceTrack, default_half: bool) -> range:
+def frame_window(frames: Optional[tuple], track: ReferenceTrack, default_half: bool) -> range:
+    """The frames [first, end) of a track, checked; by default all a switch may use
+    (a one-shot clip: not its last frame, and as the new skill only its first half)."""
     if frames is not None:
         first, end = int(frames[0]), min(int(frames[1]), track.num_frames - 1 if not track.loop else track.num_frames)
         if not 0 <= first < end:
@@ -66,13 +108,22 @@ def _window(frames: Optional[tuple], track: ReferenceTrack, default_half: bool) 
 
 class TransitionStarts:
     def __init__(self, cfg: TransitionConfig, own: ReferenceTrack, model, layout, control_dt: float,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator, record_policy: Optional[PolicyRecorder] = None):
         self.cfg, self.own, self.layout, self.rng = cfg, own, layout, rng
-        self.matcher = FrameMatcher(own, _window(cfg.frames, own, True), cfg.velocity_weight)
-        self.sources = []
+        self.matcher = FrameMatcher(own, frame_window(cfg.frames, own, True), cfg.velocity_weight)
+        self.sources: list[HandoverStates] = []
         for s in cfg.sources:
-            track = ReferenceTrack.build(load_clip(resolve_clip(s.clip), layout), model, layout, control_dt)
-            self.sources.append((track, np.asarray(_window(s.frames, track, False))))
+            if s.policy is not None:
+                if record_policy is None:
+                    raise ValueError(f"env.transitions: source policy {s.policy!r} has to be recorded first; "
+                                     "the trainer (./bob train) does that")
+                states = record_policy(s)
+                if len(states) == 0:
+                    raise ValueError(f"env.transitions: policy {s.policy!r} gave no states on frames {s.frames}")
+            else:
+                track = ReferenceTrack.build(load_clip(resolve_clip(s.clip), layout), model, layout, control_dt)
+                states = HandoverStates.from_track(track, frame_window(s.frames, track, False))
+            self.sources.append(states)
 
     def sample(self, n: int) -> tuple[np.ndarray, dict]:
         """(own frames, state) for n handovers; state: root_pos, root_quat, joint_pos,
@@ -83,8 +134,8 @@ class TransitionStarts:
         keys = ("root_pos", "root_quat", "joint_pos", "root_lin_vel", "root_ang_vel", "joint_vel")
         state = {k: [] for k in keys}
         for j in range(n):
-            src, window = self.sources[which[j]]
-            k = int(self.rng.choice(window))
+            src = self.sources[which[j]]
+            k = int(self.rng.integers(0, len(src)))
             f, _ = self.matcher.nearest(src.body_pos[k], src.root_pos[k], src.root_quat[k], src.root_lin_vel[k])
             f = int(f)
             # Placed as Placement.aligning places a reference on Bob, the other way round:
