@@ -12,7 +12,6 @@ Prints the figures and the loop as a fraction of the bound; writes JSON
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -22,6 +21,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from mujoco import rollout
+
+from bob_description.results import write_results
 
 from .training import TrainConfig, Trainer
 
@@ -73,9 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in results.items():
         if isinstance(v, float):
             print(f"  {k:32s} {v:10.2f}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"[bench] wrote {args.out}")
+    write_results(args.out, results)
     return 0
 
 

@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 from bob_sim.envs.rotations import heading
-from bob_sim.strike_points import next_strike, strike_frame
+from bob_sim.strike_points import next_strike_cycle, strike_frame
 from bob_sim.tasks import EventType
 
 from .skill_loop import SkillLoop
@@ -37,20 +37,15 @@ def _target(loop: SkillLoop, skill: str, rng: np.random.Generator) -> Optional[n
     track, placement = c.track, loop.manager.placement
     limb = loop.manager.set.skill(skill).strike
     body = loop.sim.layout.body_names.index(limb)
-    now = loop.sim.time
-    strike = next_strike(track, placement, body, now, 0.2)
+    strike = next_strike_cycle(track, placement, body, loop.sim.time, 0.2)
     if strike is None:
         return None
     meta = getattr(c, "meta", None) or {}
     dist = (meta.get("config", {}).get("env", {}) or {}).get("strike")
-    if not dist:
-        return strike[1]                         # a stand-in: where its reference limb will be
-    k = strike_frame(track, body)
-    cycles = 0
-    if track.loop:
-        frame_then = placement.clip_time_at(strike[0]) / track.dt
-        cycles = int(round((frame_then - k) / track.num_frames))
-    anchor = placement.point_to_world(track.root_pos[k] + cycles * track.cycle_offset)
+    k, cycle = strike_frame(track, body), strike[1]
+    if not dist:                                 # a stand-in: where its reference limb will be
+        return placement.point_to_world(track.body_pos[k, body] + cycle * track.cycle_offset)
+    anchor = placement.point_to_world(track.root_pos[k] + cycle * track.cycle_offset)
     yaw = heading(track.root_quat[0]) + placement.yaw + dist["bearing"] + rng.uniform(-dist["angle"], dist["angle"])
     d = rng.uniform(*dist["distance"])
     return np.array([anchor[0] + d * np.cos(yaw), anchor[1] + d * np.sin(yaw), rng.uniform(*dist["height"])])

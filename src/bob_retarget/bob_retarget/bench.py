@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+from bob_description.results import write_results
+
 TARGET_FPS = 500.0
 
 
@@ -54,9 +56,7 @@ def main(argv: list[str] | None = None) -> int:
           f"  target >= {TARGET_FPS:.0f}: {'met' if on['source_frames_per_s'] >= TARGET_FPS else 'NOT met'}")
     print(f"  IK off: {results['ik_off']['source_frames_per_s']:8.0f} capture frames/s")
     print(f"  stages (s): {on['stages_s']}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"  wrote {args.out}")
+    write_results(args.out, results, tag=" ")
     return 0
 
 

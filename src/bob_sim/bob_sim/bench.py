@@ -12,7 +12,6 @@ Prints, and writes as JSON (default results/bench_sim.json):
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -22,6 +21,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from bob_description.results import write_results
 
 from .simulator import BobSimulator
 
@@ -148,9 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         results[name] = fn(arg)
         for k, v in results[name].items():
             print(f"  {k:40s} {v:12.1f}" if isinstance(v, float) else f"  {k:40s} {v:12d}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"[bench] wrote {args.out}")
+    write_results(args.out, results)
     return 0
 
 

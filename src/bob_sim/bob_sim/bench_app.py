@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bob_description.results import write_results
+
 from .bench import StateWatcher
 from .runner import run_app
 from .timing import summary
@@ -116,9 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     results["summary"] = lines
     for line in lines:
         print(f"  {line}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"[bench] wrote {args.out}")
+    write_results(args.out, results)
     return 0
 
 

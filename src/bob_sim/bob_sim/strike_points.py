@@ -21,20 +21,29 @@ def strike_frame(track: ReferenceTrack, body: int) -> int:
     return int(np.argmax(speed[:track.num_frames]))
 
 
+def next_strike_cycle(track: ReferenceTrack, placement: Placement, body: int, now: float,
+                      lead: float = 0.0) -> Optional[tuple[float, int]]:
+    """(simulation time, cycle of the clip) of the reference's next strike at least
+    `lead` s after `now`; None when a one-shot clip has no strike left."""
+    k = strike_frame(track, body)
+    frame = int(np.ceil((placement.clip_time_at(now + lead) - 1e-9) / track.dt))
+    if track.loop:
+        cycle = max(int(np.ceil((frame - k) / track.num_frames)), 0)
+    elif frame > k:
+        return None
+    else:
+        cycle = 0
+    absolute = k + cycle * track.num_frames
+    return placement.start + (absolute * track.dt - placement.clip_time), cycle
+
+
 def next_strike(track: ReferenceTrack, placement: Placement, body: int, now: float,
                 lead: float = 0.0) -> Optional[tuple[float, np.ndarray]]:
     """(simulation time, world position) of the limb at the reference's next strike at
     least `lead` s after `now`; None when a one-shot clip has no strike left."""
-    k = strike_frame(track, body)
-    frame = int(np.ceil((placement.clip_time_at(now + lead) - 1e-9) / track.dt))
-    if track.loop:
-        n = track.num_frames
-        cycle = max(int(np.ceil((frame - k) / n)), 0)
-        absolute = k + cycle * n
-    else:
-        if frame > k:
-            return None
-        absolute, cycle = k, 0
-    local = track.body_pos[k, body] + cycle * track.cycle_offset
-    when = placement.start + (absolute * track.dt - placement.clip_time)
+    found = next_strike_cycle(track, placement, body, now, lead)
+    if found is None:
+        return None
+    when, cycle = found
+    local = track.body_pos[strike_frame(track, body), body] + cycle * track.cycle_offset
     return when, placement.point_to_world(local)
