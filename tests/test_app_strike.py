@@ -206,9 +206,14 @@ def test_the_policy_node_resyncs_when_the_simulator_restarts(ros, start_node, po
     sim = start_node("bob_sim", "sim_node", "bob_sim_2", **sim_params)
     # A new simulator: steps from 0 again, the policy node answers them (lock-step resumes) and
     # starts the episode on its initial skill, with a reference for the new episode.
-    w.wait(lambda: len(w.states) > before and w.states[-1].step >= 30, what="lock-step after the restart")
-    restarted = w.states[before:]
-    assert restarted[0].step == 0
+    # (On a loaded machine a last state of the stopped simulator can still come in first.)
+
+    def new_episode():
+        steps = [m.step for m in w.states[before:]]
+        return steps[steps.index(0):] if 0 in steps else []
+    w.wait(lambda: len(new_episode()) and new_episode()[-1] >= 30, what="lock-step after the restart")
+    episode = new_episode()
+    assert episode == sorted(episode) and set(range(31)) <= set(episode)     # every step answered in turn
     assert any(r.step == 0 and r.skill == "walk" for r in w.references[references:])
     assert policy.proc.poll() is None
     assert "from step 0" in policy.output()
