@@ -4,10 +4,21 @@ A policy trained with transition starts from another *clip* still falls when the
 app hands it Bob from another *policy*: policies run lower and faster than their
 clips (bob_sim.envs.transitions). This runs the source policy as the app does
 (deterministic actions, in its own training env with its task) and keeps Bob's
-state on the reference frames the switch leaves it from. States from the first
-`WARMUP_S` of an episode are dropped (they are still the clip's, from the
-reference state start), and so are those in the `FALL_MARGIN_S` before a fall: a
-switch there would hand over a fall.
+state on the reference frames the switch leaves it from.
+
+How the source's episodes start matters as much. A looping skill (the walk) runs
+long enough in the app to forget how it began, so its episodes start on its own
+reference states. A one-shot skill (the punch) always begins with a switch, so
+its episodes all start as its own transition starts say, from its sources'
+recorded states in turn (one level deep: those are started on their reference).
+Started on its own reference instead, the punch's states on its leave frames
+(50-53) were narrower than the app's (pelvis height, sideways speed), and a walk
+trained on them fell after 5 of 96 of them but after 7 of 29 of the app's
+(`./bob eval-switches`); of the states recorded as here, after 13 of 96.
+
+States from the first `WARMUP_S` of an episode are dropped (they are still the
+clip's, from the reference state start), and so are those in the
+`FALL_MARGIN_S` before a fall: a switch there would hand over a fall.
 """
 from __future__ import annotations
 
@@ -26,13 +37,20 @@ KEYS = ("root_pos", "root_quat", "joint_pos", "root_lin_vel", "root_ang_vel", "j
 
 
 def record_handover_states(source: TransitionSource, episodes: int = 64, seed: int = 0,
-                           nthread: int | None = None) -> HandoverStates:
+                           nthread: int | None = None, depth: int = 1) -> HandoverStates:
     if source.policy is None:
         raise ValueError(f"not a policy source: {source}")
     folder = resolve_policy(source.policy)
-    cfg = policy_env_config(read_meta(folder), num_envs=episodes, seed=seed,
-                            episode_start_s=source.seconds, episode_end_s=source.seconds)
-    env = ImitationEnv(cfg, nthread=nthread)
+    meta = read_meta(folder)
+    switched_in = depth > 0 and not meta["clip"]["loop"] and meta["config"]["env"].get("transitions")
+    overrides = dict(num_envs=episodes, seed=seed, episode_start_s=source.seconds, episode_end_s=source.seconds)
+    if switched_in:
+        cfg = policy_env_config(meta, keep_transitions=True, **overrides)
+        cfg.transitions.fraction = 1.0
+    else:
+        cfg = policy_env_config(meta, **overrides)
+    env = ImitationEnv(cfg, nthread=nthread, record_policy=lambda s: record_handover_states(
+        s, episodes, seed, nthread, depth - 1))
     try:
         policy = LoadedPolicy(folder, env.num_obs, list(env.layout.joint_names))
         window = np.zeros(env.ref.num_frames, dtype=bool)

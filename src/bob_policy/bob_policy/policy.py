@@ -49,9 +49,10 @@ def clip_from_meta(folder: Path) -> str:
         raise CheckpointError(f"{folder}: metadata names no clip") from None
 
 
-def policy_env_config(meta: dict, **overrides):
+def policy_env_config(meta: dict, keep_transitions: bool = False, **overrides):
     """The env a policy trained in (clip, task, action scale), without what only
-    training uses (its reward weights, transition starts), with `overrides`."""
+    training uses (its reward weights; its transition starts, unless kept), with `overrides`."""
     from bob_sim.envs.imitation import ImitationConfig
-    env = {k: v for k, v in meta["config"]["env"].items() if k not in ("reward", "transitions")}
+    drop = ("reward",) if keep_transitions else ("reward", "transitions")
+    env = {k: v for k, v in meta["config"]["env"].items() if k not in drop}
     return ImitationConfig.from_dict({**env, **overrides})

@@ -174,3 +174,36 @@ def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_
     Trainer(TrainConfig.load(follower), tmp_path / "run").train("test")
     assert "handover states from policy" in capsys.readouterr().out
     assert read_meta(tmp_path / "run" / "latest")["training"]["samples"] == 32
+
+
+def test_a_one_shot_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatch):
+    """The punch always begins with a switch in the app: its recording episodes all
+    start as its own transition starts (from the walk)."""
+    import bob_policy.handover as handover
+    from bob_policy.checkpoint import save_checkpoint
+    from bob_policy.training import policy_metadata
+    from bob_sim.envs.imitation import ImitationEnv
+    from bob_sim.envs.transitions import TransitionSource
+    config = tmp_path / "punch.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "tiny_punch", "env": {"clip": "deepmimic/punch", "num_envs": 2, "transitions": {
+            "sources": [{"clip": "deepmimic/walk"}], "frames": [0, 16], "fraction": 0.3}},
+        "ppo": {"actor_hidden": [16], "critic_hidden": [16]}, "run": {"seed": 3}}))
+    cfg = TrainConfig.load(config)
+    env = ImitationEnv(cfg.env)
+    folder = save_checkpoint(tmp_path / "punch", ActorCritic(env.num_obs, 28, (16,), (16,)), policy_metadata(cfg, env))
+    env.close()
+    seen = []
+
+    class Watched(ImitationEnv):
+        def __init__(self, cfg, **kw):
+            seen.append(cfg)
+            super().__init__(cfg, **kw)
+    monkeypatch.setattr(handover, "ImitationEnv", Watched)
+    states = handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0),
+                                             episodes=4)
+    assert seen[0].transitions.fraction == 1.0 and seen[0].transitions.frames == [0, 16]
+    assert len(states) > 0
+    handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0),
+                                    episodes=4, depth=0)
+    assert seen[1].transitions is None       # one level deep only
