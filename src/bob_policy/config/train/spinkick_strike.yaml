@@ -30,9 +30,11 @@ env:
     respawn_after_s: 0.6
     miss_after_s: 0.1
   transitions:
-    # In the app the kick starts from the walk, on the spinkick frame nearest Bob's pose.
+    # In the app the kick starts from the walk, on the spinkick frame nearest Bob's pose:
+    # from the walk policy's own states (bob_policy.handover). (The shipped 7.97 M samples
+    # handed over from the walk clip's states.)
     sources:
-      - {clip: deepmimic/walk}
+      - {policy: walk}
     fraction: 0.3
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
