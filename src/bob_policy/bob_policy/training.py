@@ -5,6 +5,10 @@ A config (YAML) has three sections: `env` (bob_sim.envs ImitationConfig), `ppo`
 screen and to TensorBoard (`<out>/tb`); a checkpoint is written every
 `checkpoint_every` iterations and at the end, and `--resume` continues from
 the last one (samples, wall-clock, learning rate and the curriculum carry on).
+`--resume-from FOLDER` does the same from another checkpoint folder, such as a
+shipped policy (`src/bob_policy/policies/NAME`, which keeps its optimizer
+state for this): run folders are scratch, shipped policies are what a fresh
+checkout has.
 `--init POLICY` starts a new run from another policy's weights instead of from
 random ones: a strike policy from the imitation policy of its clip, whose
 observations are a prefix of its own (training a strike from scratch lets the
@@ -27,8 +31,8 @@ import yaml
 from bob_sim.config import from_mapping
 from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 
-from .checkpoint import (CheckpointError, check_compatible, load_into, load_optimizer, read_meta, save_checkpoint,
-                         warm_start)
+from .checkpoint import (OPTIMIZER, CheckpointError, check_compatible, load_into, load_optimizer, read_meta,
+                         save_checkpoint, warm_start)
 from .handover import record_handover_states
 from .ppo.algorithm import PPO, PPOConfig
 from .ppo.networks import ActorCritic
@@ -86,7 +90,8 @@ def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
 
 
 class Trainer:
-    def __init__(self, cfg: TrainConfig, out: Path, resume: bool = False, init: Optional[Path] = None):
+    def __init__(self, cfg: TrainConfig, out: Path, resume: bool | Path = False, init: Optional[Path] = None):
+        """resume: True continues from <out>/latest, a path from that checkpoint folder."""
         self.cfg, self.out = cfg, Path(out)
         torch.manual_seed(cfg.run.seed)
         np.random.seed(cfg.run.seed)
@@ -101,7 +106,7 @@ class Trainer:
         self.history: list[dict] = []
         self.init = str(init) if init else None
         if resume:
-            self._resume()
+            self._resume(self.out / "latest" if resume is True else Path(resume))
         elif init is not None:
             n = warm_start(self.model, init, self.env.num_obs, list(self.env.layout.joint_names))
             print(f"[train] warm start from {init} ({n} of {self.env.num_obs} observations)", flush=True)
@@ -114,9 +119,14 @@ class Trainer:
               flush=True)
         return states
 
-    def _resume(self) -> None:
-        folder = self.out / "latest"
+    def _resume(self, folder: Path) -> None:
         meta = read_meta(folder)
+        trained_on = meta.get("config", {}).get("env", {}).get("clip")
+        if trained_on != self.cfg.env.clip:
+            raise CheckpointError(f"{folder}: trained on clip {trained_on!r}, this config is for {self.cfg.env.clip!r}")
+        if not (folder / OPTIMIZER).exists():
+            raise CheckpointError(f"{folder}: no {OPTIMIZER}, so training cannot go on from it "
+                                  "(use --init to start a new run from its weights)")
         check_compatible(meta, self.env.num_obs, list(self.env.layout.joint_names), str(folder))
         load_into(self.model, folder)
         load_optimizer(self.ppo.optimizer, folder)
@@ -221,6 +231,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("config", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="run folder (default: runs/train/<name>)")
     parser.add_argument("--resume", action="store_true", help="continue from <out>/latest")
+    parser.add_argument("--resume-from", type=Path, default=None, metavar="FOLDER",
+                        help="continue from this checkpoint folder (e.g. a shipped policy) into <out>")
     parser.add_argument("--init", type=Path, default=None,
                         help="start from this policy's weights (its observations a prefix of this run's)")
     parser.add_argument("--max-samples", type=float, default=None)
@@ -243,6 +255,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     if args.threads is not None:
         cfg.run.torch_threads = cfg.run.physics_threads = args.threads
     out = args.out or Path("runs") / "train" / cfg.name
+    if args.resume and args.resume_from:
+        print("bob train: --resume or --resume-from, not both", file=sys.stderr)
+        return 2
     if (out / "latest").exists() and not args.resume:
         print(f"bob train: {out} already has a checkpoint; pass --resume or choose --out", file=sys.stderr)
         return 2
@@ -250,7 +265,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     import signal
     signal.signal(signal.SIGTERM, _interrupt)     # a session or job manager stopping us: save, then exit
     try:
-        trainer = Trainer(cfg, out, resume=args.resume, init=None if args.resume else args.init)
+        resume = args.resume_from or args.resume
+        trainer = Trainer(cfg, out, resume=resume, init=None if resume else args.init)
     except CheckpointError as exc:
         print(f"bob train: {exc}", file=sys.stderr)
         return 2

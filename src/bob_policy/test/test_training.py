@@ -48,6 +48,26 @@ def test_resume_continues_the_counters(tiny_run):
     assert after["wall_s"] >= before["wall_s"]
 
 
+def test_resume_from_another_folder_goes_on_from_its_state(tiny_run, tmp_path):
+    config, out = tiny_run
+    cfg = TrainConfig.load(config)
+    before = read_meta(out / "latest")["training"]
+    cfg.run.max_samples = before["samples"] + 128
+    Trainer(cfg, tmp_path / "next", resume=out / "latest").train("test resume-from")
+    after = read_meta(tmp_path / "next" / "latest")["training"]
+    assert after["samples"] == before["samples"] + 128 and after["iterations"] == before["iterations"] + 1
+    # Weights only (no optimizer state) or another clip's policy: refused, not silently restarted.
+    weights_only = tmp_path / "weights_only"
+    weights_only.mkdir()
+    for f in ("policy.json", "policy.safetensors"):
+        (weights_only / f).write_bytes((out / "latest" / f).read_bytes())
+    with pytest.raises(CheckpointError, match="optimizer"):
+        Trainer(cfg, tmp_path / "x", resume=weights_only)
+    cfg.env.clip = "deepmimic/punch"
+    with pytest.raises(CheckpointError, match="trained on clip"):
+        Trainer(cfg, tmp_path / "y", resume=out / "latest")
+
+
 def test_a_mismatched_policy_is_refused(tiny_run):
     _, out = tiny_run
     meta = read_meta(out / "latest")
