@@ -167,7 +167,7 @@ class Resolved:
     kind: str                      # "policy" or "clip_tracking"
     source: str                    # policy folder, or clip name
     clip: str                      # the reference clip
-    stand_in: bool                 # a candidate before this one was not available
+    stand_in: bool                 # clip tracking (no policy of its own), or a better candidate was missing
     notes: tuple[str, ...] = ()    # why earlier candidates were passed over
 
     @property
@@ -207,7 +207,10 @@ def resolve_skill(spec: SkillSpec, load=None) -> Resolved:
         except (CheckpointError, ClipError, KeyError, ValueError, OSError) as exc:
             notes.append(f"skill {spec.name!r}: {text} is not available ({exc})")
             continue
-        return Resolved(spec.name, kind, source, clip, stand_in=i > 0, notes=tuple(notes))
+        # A clip-tracking controller stands in for a policy even where the set lists it
+        # alone: reports must not credit the skill with what its carried root did.
+        return Resolved(spec.name, kind, source, clip, stand_in=i > 0 or kind == "clip_tracking",
+                        notes=tuple(notes))
     raise PolicySetError("; ".join(notes) or f"skill {spec.name!r}: nothing to use")
 
 

@@ -35,7 +35,8 @@ def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
     # Every shipped policy a set names is there: nothing falls back for want of a file.
     for spec in pset.skills:
         r = resolve_skill(spec)
-        assert not r.stand_in, (spec.name, r.notes)
+        assert not r.notes, (spec.name, r.notes)
+        assert r.stand_in == (r.kind == "clip_tracking")
 
 
 @pytest.mark.parametrize("change, message", [
@@ -93,7 +94,7 @@ def test_a_selection_switches_phase_matched_and_placed_on_bob(loop_set):
     assert loop.manager.select("spinkick") is None
     assert loop.run(1.5, until=lambda: loop.manager.current == "spinkick")
     ref = loop.references[-1]
-    assert ref.skill == "spinkick" and ref.stand_in is False and ref.controller == "clip_tracking:deepmimic/spinkick"
+    assert ref.skill == "spinkick" and ref.stand_in is True and ref.controller == "clip_tracking:deepmimic/spinkick"
     # The new reference starts where Bob is (the state it switched on), facing where he faces.
     at = loop.last_state
     placed = loop.sim.reference_pose(ref.time)
