@@ -176,10 +176,9 @@ def test_the_evaluation_shows_the_hits_events_and_skill_timeline(run, tmp_path):
     assert strike["hits"] == 2 and strike["hit_rate"] == pytest.approx(2 / 3)
     kick = next(a for a in strike["list"] if a["id"] == "kick1")
     # Stamped 0.3 s before the reference's next kick: hit about 0.3 s after it is set. The
-    # script node is not in the lock-step, so on a loaded machine its selection and goal
-    # can land late (seen: the goal 0.9 s after its stamp); the kick's next cycle
-    # (1.27 s on) still hits it.
-    assert kick["skill"] == "spinkick" and 0 < kick["time_to_hit"] < 1.6 and kick["speed"] >= 1.5
+    # script node is in the lock-step (StepDone), so however loaded the machine, its goal
+    # lands on its stamp (before it was, one loaded run had it 0.9 s late).
+    assert kick["skill"] == "spinkick" and 0 < kick["time_to_hit"] < 0.5 and kick["speed"] >= 1.5
     step = next(a for a in strike["list"] if a["id"] == "step1")
     # Placed 2 s ahead of the test's latest state; the goal is not stamped, so it takes
     # effect when it arrives, and on a loaded machine that is later: up to 2 s less.

@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/JointCommand.msg"
   "msg/TaskEvent.msg"
   "msg/ReferenceMotion.msg"
+  "msg/StepDone.msg"
   "srv/ResetSim.srv"
   "srv/Retarget.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs

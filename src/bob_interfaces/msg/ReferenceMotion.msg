@@ -18,6 +18,8 @@ string controller               # what drives the skill: "policy:<name>" or "cli
 bool stand_in                   # true: the skill's own policy is missing and `controller` stands in for it
 bool hold_root                  # the controller has no balance of its own (clip tracking): a simulator in
                                 # root_mode `skill` carries Bob's root along the reference while it runs
+bool respawn                    # put Bob on this reference now, pose and velocities (recovery after a fall:
+                                # the simulator does it, reports a RESPAWN event and sends that state again)
 string clip                     # the reference clip: a shipped clip's name (e.g. "deepmimic/walk") or a .clip.npz path
 float64 clip_time               # s into the clip at header.stamp
 float64 yaw                     # rad about Z: the clip's root path is turned by this ...

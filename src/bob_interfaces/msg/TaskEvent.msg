@@ -9,6 +9,7 @@ uint8 TIMEOUT=6       # a goal's time ran out
 uint8 SKILL_CHANGED=7 # the running skill changed; `detail` holds its name
 uint8 GOAL_SET=8      # a new task goal became active
 uint8 FAILED=9        # a goal failed for a reason other than time (e.g. the torso touched a strike target)
+uint8 RESPAWN=10      # Bob, fallen, was put back on his feet: on the reference of the skill in `detail`
 
 std_msgs/Header header            # stamp: simulation time
 uint8 type

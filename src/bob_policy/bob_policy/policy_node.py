@@ -141,7 +141,7 @@ class PolicyNode(Node):
         p = r.placement
         # The clip's time at this message's stamp: a kept placement started earlier.
         msg = ReferenceMotion(episode=r.episode, step=r.step, skill=r.skill, controller=r.controller,
-                              stand_in=r.stand_in, hold_root=r.hold_root, clip=r.clip,
+                              stand_in=r.stand_in, hold_root=r.hold_root, respawn=r.respawn, clip=r.clip,
                               clip_time=p.clip_time_at(r.time), yaw=p.yaw, offset=vector(p.offset))
         msg.header.stamp = stamp(r.time)
         msg.header.frame_id = "world"
@@ -165,9 +165,10 @@ class PolicyNode(Node):
                     self.pub_events.publish(event_msg(e, s.time, SOURCE))
                 for line in result.log:
                     self.get_logger().info(line)
-                if result.handover and self.get_parameter("handover").value:
-                    # The state Bob is handed over in comes next (same step): answer that one, so
-                    # lock-step advances only on a command for where Bob really is.
+                if result.respawn or (result.handover and self.get_parameter("handover").value):
+                    # The state Bob is handed over (or put back on his feet) in comes next (same
+                    # step): answer that one, so lock-step advances only on a command for where
+                    # Bob really is.
                     return
                 targets = result.targets
             else:

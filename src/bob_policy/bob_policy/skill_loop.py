@@ -65,9 +65,11 @@ class SkillLoop:
                 held = self.sim.root_mode == "reference"
                 self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
                 self.sim.set_root_mode("reference" if r.reference.hold_root else "free")
-                if held and not r.reference.hold_root:
+                if r.respawn:
+                    self.events.append((self.sim.time, self.sim.respawn(r.reference.skill)))
+                elif held and not r.reference.hold_root:
                     self.sim.place_on_reference()
-            if r.handover:
+            if r.handover or r.respawn:
                 # As the policy node does: the command is for the state Bob was handed over in.
                 self.handovers.append(self.sim.time)
                 r.targets = self.manager.step(self.state()).targets

@@ -27,6 +27,10 @@ phase-matched, rather than blending PD targets:
     (`Placement.aligning`; the original work's multi-skill switch also syncs the
     reference's root and heading to the character). A skill on the same clip
     as the running one (say walk and a walking kick) keeps the reference as it is.
+After a fall (the simulator's FALL event), a set with `recover_after_fall` puts Bob
+back on his feet once he has lain that long: the initial skill restarts where he lies,
+and the simulator places him on its reference (a RESPAWN event). Bob has no policy
+for getting up; without this he would lie there for the rest of the run.
 A learned imitation policy was trained from reference state initialisation:
 started on a reference frame, in that frame's pose. Matched this way, the new
 policy's first observation is close to a state it has been trained on. A blend
@@ -91,6 +95,8 @@ class PolicySet:
     return_after_strike: bool = True
     switch: SwitchConfig = SwitchConfig()
     source: str = ""
+    # Simulated s Bob lies fallen before he is put back on his feet (0: he stays down).
+    recover_after_fall: float = 0.0
 
     @property
     def names(self) -> list[str]:
@@ -104,7 +110,7 @@ class PolicySet:
         where = source or "policy set"
         if not isinstance(d, dict):
             raise PolicySetError(f"{where}: expected a mapping")
-        unknown = set(d) - {"name", "initial", "skills", "return_after_strike", "switch"}
+        unknown = set(d) - {"name", "initial", "skills", "return_after_strike", "switch", "recover_after_fall"}
         if unknown:
             raise PolicySetError(f"{where}: unknown keys {sorted(unknown)}")
         skills = []
@@ -136,8 +142,15 @@ class PolicySet:
         if extra:
             raise PolicySetError(f"{where}: switch: unknown keys {sorted(extra)}")
         switch = SwitchConfig(**{k: type(getattr(SwitchConfig, k))(v) for k, v in sw.items()})
+        try:
+            recover = float(d.get("recover_after_fall") or 0.0)
+        except (TypeError, ValueError):
+            recover = math.nan
+        if not (math.isfinite(recover) and recover >= 0):
+            raise PolicySetError(f"{where}: recover_after_fall must be a number of seconds >= 0 (0: never), "
+                                 f"got {d.get('recover_after_fall')!r}")
         return cls(str(d.get("name") or Path(source).stem), initial, tuple(skills),
-                   bool(d.get("return_after_strike", True)), switch, source)
+                   bool(d.get("return_after_strike", True)), switch, source, recover)
 
 
 def policy_sets_dir() -> Path:
@@ -284,6 +297,7 @@ class ReferenceChange:
     clip: str
     placement: Placement
     hold_root: bool = False       # clip tracking: no balance of its own
+    respawn: bool = False         # recovery after a fall: the simulator puts Bob on it now
 
 
 @dataclass
@@ -293,6 +307,9 @@ class StepResult:
     # A trained skill takes over from a carried one: a simulator in root_mode `skill` puts
     # Bob on the new reference and sends the state again; the command is for that state.
     handover: bool = False
+    # Recovery after a fall: the simulator puts Bob on the new reference wherever it runs
+    # and sends the state again; the command is for that state, as at a handover.
+    respawn: bool = False
     events: list = field(default_factory=list)      # bob_sim.tasks.Event
     log: list = field(default_factory=list)         # lines for the node's logger
 
@@ -363,6 +380,7 @@ class SkillManager:
         self.goal_skill: Optional[str] = None
         self.hit = False
         self.last_target: Optional[np.ndarray] = None
+        self.fallen_at: Optional[float] = None    # when the simulator last reported a fall
 
     # -- inputs ------------------------------------------------------------------------
     def reject(self, why: str, goal_id: str = "") -> str:
@@ -424,7 +442,9 @@ class SkillManager:
             self._want(self.initial)
 
     def on_event(self, event_type: int, goal_id: str, source: str = "") -> None:
-        """A /bob/events message from the simulator: hits and ends of the strike goal."""
+        """A /bob/events message from the simulator: falls, hits and ends of the strike goal."""
+        if event_type == EventType.FALL and source != "bob_policy" and self.fallen_at is None:
+            self.fallen_at = self.last_time
         if self.goal is None or goal_id != self.goal.id:
             return
         if event_type == EventType.HIT:
@@ -442,7 +462,10 @@ class SkillManager:
         result = StepResult(targets=None)
         new_episode = (s.episode != self.episode or s.step < self.last_step or s.time < self.last_time - 1e-9)
         if new_episode:
+            self.fallen_at = None
             self._start_episode(s, result)
+        elif self._recovery_due(s):
+            self._recover(s, result)
         else:
             self._maybe_return(s)
             if self.wanted != self.current and self._safe(s):
@@ -493,6 +516,27 @@ class SkillManager:
                 return False
         return (not sw.planted_foot) or s.time - self.wanted_since >= sw.max_wait - 1e-9 or self._planted(s)
 
+    def _recovery_due(self, s: SkillState) -> bool:
+        wait = self.set.recover_after_fall
+        return wait > 0 and self.fallen_at is not None and s.time - self.fallen_at >= wait - 1e-9
+
+    def _recover(self, s: SkillState, result: StepResult) -> None:
+        """Bob has lain fallen for `recover_after_fall` s: the initial skill (the one Bob
+        goes back to) starts again on the first frame a switch may start it on, placed
+        where Bob lies and facing his heading, and the simulator puts him on it. A wanted
+        skill or an open goal stays wanted and is switched to from there as usual."""
+        skill = self.initial
+        t = self.controllers[skill].track
+        frame = int(self.matchers[skill].frames[0])
+        self.placement = Placement.aligning(t.root_pos[frame], t.root_quat[frame], s.root_pos, s.root_quat,
+                                            frame * self.dt, s.time)
+        result.log.append(f"recovery: Bob fell at t={self.fallen_at:.2f} s; back on his feet at t={s.time:.2f} s "
+                          f"on skill {skill!r}, reference frame {frame}")
+        self.fallen_at = None
+        self.current = skill
+        self.wanted_since = s.time
+        self._announce(s, result, respawn=True)
+
     def _start_episode(self, s: SkillState, result: StepResult) -> None:
         result.log.append(f"episode {s.episode} from step {s.step} (t={s.time:.2f} s): starting on skill "
                           f"{self.initial!r}" + (f" (was {self.current!r} in episode {self.episode})"
@@ -539,7 +583,7 @@ class SkillManager:
         self.current = skill
         self._announce(s, result)
 
-    def _announce(self, s: SkillState, result: StepResult) -> None:
+    def _announce(self, s: SkillState, result: StepResult, respawn: bool = False) -> None:
         """SKILL_CHANGED and the new reference. A clip-tracking controller has no balance
         of its own: the simulator carries its root (hold_root; see sim_node's root_mode
         `skill` for how a trained skill takes over from one)."""
@@ -548,8 +592,10 @@ class SkillManager:
         held = self.reference is None or self.reference.hold_root
         result.events.append(Event(EventType.SKILL_CHANGED, self.current))
         result.reference = ReferenceChange(s.episode, s.step, s.time, self.current, r.controller, r.stand_in,
-                                           r.clip, self.placement, hold_root=r.kind == "clip_tracking")
+                                           r.clip, self.placement, hold_root=r.kind == "clip_tracking",
+                                           respawn=respawn)
         result.handover = held and not result.reference.hold_root
+        result.respawn = respawn
         self.reference = result.reference
 
     def _strike_input(self, s: SkillState) -> StrikeInput:

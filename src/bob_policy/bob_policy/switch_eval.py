@@ -18,6 +18,7 @@ import argparse
 import json
 import sys
 from collections import defaultdict
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -53,7 +54,9 @@ def _target(loop: SkillLoop, skill: str, rng: np.random.Generator) -> Optional[n
 
 def evaluate_switches(policy_set: str = "strike", strikes: int = 20, walk_s: float = 2.0, settle: float = 2.0,
                       timeout: float = 3.0, seed: int = 0, log=print) -> dict:
-    pset = load_policy_set(policy_set)
+    # A fall ends the episode here (the simulator resets), so the set's own recovery, which
+    # would restart the initial skill as a switch of its own, is off.
+    pset = replace(load_policy_set(policy_set), recover_after_fall=0.0)
     loop = SkillLoop(pset)
     rng = np.random.default_rng(seed)
     strikers = [s.name for s in pset.skills if s.strike and s.name in loop.controllers]

@@ -46,6 +46,8 @@ def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
     ({"skills": [{"name": "a", "use": ["x"]}, {"name": "a", "use": ["y"]}]}, "repeat"),
     ({"skills": [{"name": "a"}]}, "needs a name and a `use` list"),
     ({"switch": {"max_wiat": 1}}, "switch: unknown keys"),
+    ({"recover_after_fall": -1}, "recover_after_fall must be"),
+    ({"recover_after_fall": "soon"}, "recover_after_fall must be"),
 ])
 def test_a_bad_policy_set_says_why(change, message):
     with pytest.raises(PolicySetError, match=message):
@@ -157,6 +159,33 @@ def test_a_new_episode_starts_on_the_initial_skill_again(loop_set):
     assert loop.manager.current == "walk" and loop.references[-1].episode == loop.sim.episode
     assert loop.references[-1].step == 0 and loop.skills()[-1] == "walk"
     assert any(line.startswith(f"episode {loop.sim.episode}") for line in loop.log)
+
+
+def test_a_fallen_bob_is_put_back_on_his_feet_and_walks_on():
+    """Shoved over while walking (the shipped walk policy), Bob lies for
+    `recover_after_fall` s, then the walk restarts where he lies and he walks on."""
+    pset = PolicySet.from_dict({"name": "recovering", "initial": "walk", "recover_after_fall": 1.0,
+                                "skills": [{"name": "walk", "use": ["walk"]}]})
+    loop = Loop(pset)
+    assert loop.resolved["walk"].kind == "policy"
+    loop.run(1.0)
+    loop.sim.data.qvel[loop.sim.layout.root_qvel + 1] += 6.0      # a 6 m/s shove sideways
+    assert loop.run(3.0, until=lambda: any(e.type == EventType.FALL for _, e in loop.events))
+    fell_at = next(t for t, e in loop.events if e.type == EventType.FALL)
+    assert loop.run(2.0, until=lambda: any(e.type == EventType.RESPAWN for _, e in loop.events))
+    back_at, back = next((t, e) for t, e in loop.events if e.type == EventType.RESPAWN)
+    assert back.detail == "walk" and back_at - fell_at == pytest.approx(1.0, abs=2 * DT)
+    ref = loop.references[-1]
+    assert ref.respawn and ref.skill == "walk" and loop.skills()[-1] == "walk"
+    # Put on the walk's reference where he lay: his pelvis on its root, upright, facing his heading.
+    s = loop.state()
+    assert np.linalg.norm(s.root_pos[:2] - np.asarray(back.position)[:2]) < 0.3
+    # (one control step after he was put on it)
+    assert np.linalg.norm(loop.sim.reference_pose().root_pos - s.root_pos) < 0.03 and s.root_pos[2] > 0.7
+    falls = sum(e.type == EventType.FALL for _, e in loop.events)
+    loop.run(4.0)
+    assert sum(e.type == EventType.FALL for _, e in loop.events) == falls      # and walks on
+    assert loop.state().root_pos[2] > 0.7
 
 
 # -- the strike policy's observation is the training env's ------------------------------------

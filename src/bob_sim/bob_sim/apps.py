@@ -147,8 +147,11 @@ def _strike(args: dict[str, str]) -> list[NodeSpec]:
     root_mode = "skill" if args["root_mode"] == "auto" else args["root_mode"]
     script = bool(args["script"])
     # Lock-step waits for the policy node, the recorder and the script node: none misses a step.
+    # Each step it also waits for the script node to be done with the state, so scripted
+    # selections and goals land on the same step in every run.
     nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": root_mode, "reset_mode": "clip",
-                                 "min_subscribers": 1 + bool(args["record"]) + script})
+                                 "min_subscribers": 1 + bool(args["record"]) + script,
+                                 "wait_for_done": "bob_script" if script else ""})
     nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
                           {"controller": "skills", "policy_set": args["policy_set"],
                            "initial_skill": args["initial_skill"], "world_config": args["world_config"],

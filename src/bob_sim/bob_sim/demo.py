@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     paths.update(render_bag(bag, out / "view", fps=fps, width=480, height=360))
     summary = {"steps": report.steps, "sim_seconds": round(report.sim_seconds, 3),
                "app_wall_seconds": round(wall, 2), "tracking_error_cm": report.tracking_error_cm,
-               "events": report.events, "falls": report.falls}
+               "events": report.events, "falls": report.falls,
+               "back_on_his_feet": len(report.respawns_at)}
     if report.strike:
         summary["strike"] = {k: v for k, v in report.strike.items() if k != "list"}
     if report.skills:

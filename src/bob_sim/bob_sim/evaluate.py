@@ -49,6 +49,7 @@ class RunReport:
     rejected: list = field(default_factory=list)
     falls: int = 0
     falls_at: list = field(default_factory=list)            # simulated s
+    respawns_at: list = field(default_factory=list)         # simulated s: put back on his feet after a fall
     skills: dict = field(default_factory=dict)              # timeline, per skill (time, controller, error)
     strike: dict = field(default_factory=dict)              # attempts, hits, hit rate, time to hit
     notes: list = field(default_factory=list)               # what a reader must know (stand-ins)
@@ -124,6 +125,7 @@ def evaluate_bag(bag: Path) -> RunReport:
                      tracking_error_cm=tracking, events=dict(events), rejected=rejected,
                      falls=events.get("FALL", 0),
                      falls_at=[r.time for r in records if r.type == EventType.FALL],
+                     respawns_at=[r.time for r in records if r.type == EventType.RESPAWN],
                      skills=skills, strike=strike, notes=notes, series=series)
 
 

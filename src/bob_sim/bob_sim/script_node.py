@@ -6,6 +6,9 @@ Watches /bob/state (simulated time, Bob's pose for `bob`-frame targets) and
 publishes /skill_select and /task_goal as a user would. An action is sent with
 the first state at or after its time, so in lock-step it lands within a control
 step of it. A target it cannot place is logged and skipped; the run goes on.
+After each state it sends a StepDone: in lock-step the simulator waits for it
+(the strike app's `wait_for_done`), so the actions land on the same step in every
+run, whatever the machine's load.
 """
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ from rclpy.node import Node
 
 from bob_description.ros_node import run_node
 from bob_description.ros_tf import stamp, stamp_to_sec
-from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, TaskGoal
+from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, StepDone, TaskGoal
 
 from . import topics
 from .placement import Placement
@@ -34,6 +37,7 @@ class ScriptNode(Node):
         self.script = Script.load(name)
         self.pub_select = self.create_publisher(SkillSelect, topics.SKILL_SELECT.name, topics.qos(topics.SKILL_SELECT))
         self.pub_goal = self.create_publisher(TaskGoal, topics.TASK_GOAL.name, topics.qos(topics.TASK_GOAL))
+        self.pub_done = self.create_publisher(StepDone, topics.STEP_DONE.name, topics.qos(topics.STEP_DONE))
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.create_subscription(ReferenceMotion, topics.REFERENCE.name, self.on_reference,
                                  topics.qos(topics.REFERENCE))
@@ -77,6 +81,13 @@ class ScriptNode(Node):
         return next_strike(track, placement, layout.body_names.index(limb), now, lead)
 
     def on_state(self, msg: BobState) -> None:
+        try:
+            self._send_due(msg)
+        finally:
+            # After the actions (so they are on their way first), even if one failed.
+            self.pub_done.publish(StepDone(episode=msg.episode, step=msg.step, node=self.get_name()))
+
+    def _send_due(self, msg: BobState) -> None:
         now = stamp_to_sec(msg.header.stamp)
         for number, action in self.script.due(now, self.skill):
             if action.select is not None:

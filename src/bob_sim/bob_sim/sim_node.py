@@ -6,12 +6,16 @@ pelvis and every URDF link, as robot_state_publisher would), /bob/state,
 prefix `reference/` and /reference/joint_states. Takes PD targets on
 /bob/command, goals on /task_goal, resets on /bob/reset and the reference to
 follow on /bob/reference (the policy node's skill: clip, clip time and where it
-lies in the world; root mode `reference` carries Bob's root along it).
+lies in the world; root mode `reference` carries Bob's root along it; one with
+`respawn` puts Bob on it: recovery after a fall, reported as a RESPAWN event).
 
 Modes:
 - lockstep: one control step per command whose `step` matches the state it
   answers; reproducible whatever the machine's speed. The last state is
   re-sent every `lockstep_resend` s while no command comes (late controllers).
+  Nodes named in `wait_for_done` (the script node) are waited for too: the
+  next step comes once each has sent its StepDone for the state (a node that
+  goes away is no longer waited for).
 - realtime: steps on a wall-clock timer at the control rate with the latest
   command (zero-order hold), times `realtime_factor`.
 Bad input (a NaN or wrong-length command, an unknown reset mode, a bad goal, a
@@ -36,7 +40,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from bob_description.kinematics import UrdfKinematics
 from bob_description.model import default_urdf_path
-from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, TaskEvent, TaskGoal
+from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, StepDone, TaskEvent, TaskGoal
 from bob_interfaces.srv import ResetSim
 from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
@@ -72,6 +76,9 @@ class SimNode(Node):
         # benchmark) must not make the count while the app's own nodes are still starting.
         self.declare_parameter("wait_for", "")
         self.declare_parameter("wait_timeout", 20.0)
+        # Lock-step also waits for these nodes' StepDone (comma-separated names): a script
+        # node outside the loop would otherwise trail a fast simulator by seconds.
+        self.declare_parameter("wait_for_done", "")
         p = lambda name: self.get_parameter(name).value  # noqa: E731
 
         self.mode = p("mode")
@@ -124,6 +131,13 @@ class SimNode(Node):
                                  topics.qos(topics.REFERENCE))
         self._clips = {p("reference_clip"): clip} if clip is not None else {}
         self.create_service(ResetSim, topics.RESET_SERVICE, self.on_reset)
+        self._done_names = [n for n in str(p("wait_for_done")).split(",") if n]
+        self._done: dict[str, tuple[int, int]] = {}      # node -> (episode, step) it is done with
+        self._done_alive: set[str] = set()               # of those, the ones seen publishing
+        self._commanded = -1                             # the step whose command is in (lock-step)
+        if self._done_names:
+            self.create_subscription(StepDone, topics.STEP_DONE.name, self.on_step_done,
+                                     topics.qos(topics.STEP_DONE))
         self.pub_description.publish(String(data=self.urdf_text))
 
         self.done = False
@@ -183,7 +197,33 @@ class SimNode(Node):
         if self.mode == "lockstep":
             if msg.step != self.sim.step_count:
                 return      # a stale or duplicate answer: lock-step ignores it
-            self.advance()
+            self._commanded = msg.step
+            self._step_if_ready()
+
+    def on_step_done(self, msg: StepDone) -> None:
+        self._done[msg.node] = (msg.episode, msg.step)
+        if self.mode == "lockstep" and self._started and not self.done:
+            self._step_if_ready()
+
+    def _step_if_ready(self) -> None:
+        """Lock-step: the next step once the command for this one is in, and each node
+        of `wait_for_done` that is still there is done with this state."""
+        if self._commanded != self.sim.step_count:
+            return
+        now = (self.sim.episode, self.sim.step_count)
+        if any(self._done.get(n, (-1, -1)) != now for n in self._done_alive):
+            return
+        self._commanded = -1
+        self.advance()
+
+    def _refresh_done_nodes(self) -> None:
+        there = {i.node_name for i in self.get_publishers_info_by_topic(topics.STEP_DONE.name)}
+        alive = {n for n in self._done_names if n in there}
+        for gone in sorted(self._done_alive - alive):
+            self.get_logger().warning(f"{gone} no longer sends StepDone: stepping on without waiting for it")
+        for came in sorted(alive - self._done_alive):
+            self.get_logger().info(f"lock-step waits for {came}'s StepDone too")
+        self._done_alive = alive
 
     def on_goal(self, msg: TaskGoal) -> None:
         try:
@@ -228,11 +268,15 @@ class SimNode(Node):
             self.sim.set_reference(clip, placement)
             if self.root_per_skill:
                 self.sim.set_root_mode("reference" if msg.hold_root else "free")
-                if held and not msg.hold_root:
-                    # A trained skill takes over from a carried one: Bob on its reference, and
-                    # that state sent again (same step), which the policy node answers.
-                    self.sim.place_on_reference()
-                    self.publish_state()
+            if msg.respawn:
+                # Recovery after a fall: Bob on the reference, and that state sent again.
+                self.pub_events.publish(event_msg(self.sim.respawn(msg.skill), self.sim.time, SOURCE))
+                self.publish_state()
+            elif self.root_per_skill and held and not msg.hold_root:
+                # A trained skill takes over from a carried one: Bob on its reference, and
+                # that state sent again (same step), which the policy node answers.
+                self.sim.place_on_reference()
+                self.publish_state()
         except (ValueError, ClipError) as exc:
             self._reject(f"reference {msg.clip!r} for skill {msg.skill!r}: {exc}")
             return
@@ -250,6 +294,7 @@ class SimNode(Node):
             response.episode = self.sim.episode
             return response
         self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
+        self._commanded = -1
         self.pub_events.publish(event_msg(event, self.sim.time, SOURCE))
         self.publish_all()
         response.success, response.message, response.episode = True, event.detail, self.sim.episode
@@ -279,6 +324,11 @@ class SimNode(Node):
         if self.done:
             return
         now = time.monotonic()
+        if self._done_names:
+            before = len(self._done_alive)
+            self._refresh_done_nodes()
+            if self._started and len(self._done_alive) < before:
+                self._step_if_ready()       # a node that went away is waited for no more
         if not self._started:
             wanted = int(self.get_parameter("min_subscribers").value)
             if self.pub_state.get_subscription_count() >= wanted and not self._missing_subscribers():
@@ -304,7 +354,9 @@ class SimNode(Node):
         if not names:
             return []
         there = {i.node_name for i in self.get_subscriptions_info_by_topic(topics.STATE.name)}
-        return [n for n in names if n not in there]
+        missing = [n for n in names if n not in there]
+        # A node lock-step waits for must be waited for from the first step on.
+        return missing + [n for n in self._done_names if n not in self._done_alive and n not in missing]
 
     # -- output ------------------------------------------------------------------------
     def publish_all(self) -> None:

@@ -158,6 +158,15 @@ class BobSimulator:
         mujoco.mj_forward(self.model, self.data)
         self._fallen_reported = False          # a new stretch of full physics: a fall counts again
 
+    def respawn(self, skill: str) -> Event:
+        """Recovery after a fall: Bob back on his feet on the placed reference (its pose
+        and velocities) where the skill manager put it, time going on. Bob has no policy
+        for getting up; a restart in a pose a policy was trained from is what lets the
+        run go on, and the RESPAWN event says it happened."""
+        was = tuple(self.data.xpos[self._pelvis])
+        self.place_on_reference()
+        return Event(EventType.RESPAWN, skill, position=was)
+
     def _set_root(self, pose: ReferencePose) -> None:
         a, v = self.layout.root_qpos, self.layout.root_qvel
         self.data.qpos[a:a + 3] = pose.root_pos

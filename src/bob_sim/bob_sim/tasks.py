@@ -35,6 +35,7 @@ class EventType(IntEnum):
     SKILL_CHANGED = 7
     GOAL_SET = 8
     FAILED = 9
+    RESPAWN = 10
 
 
 @dataclass(frozen=True)

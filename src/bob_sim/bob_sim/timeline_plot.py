@@ -21,7 +21,7 @@ def plot_timeline(report, path: Path) -> Path:
         ax.plot(series["time"], series["global"], lw=1, label="global")
         ax.plot(series["time"], series["root_relative"], lw=1, label="root-relative")
     ax.set_ylabel("tracking error (cm)")
-    ax.set_title("Tracking error against the running skill's clip; skills, strikes and falls")
+    ax.set_title("Tracking error against the running skill's clip; skills, strikes, falls and recoveries")
     ax.grid(alpha=0.3)
     colors = plt.get_cmap("tab10")
     skills = list(dict.fromkeys(s["skill"] for s in report.skills.get("timeline", [])))
@@ -43,6 +43,10 @@ def plot_timeline(report, path: Path) -> Path:
         bar.plot([t], [-0.25], marker="v", color="black", ms=8, clip_on=False,
                  label=None if "fall" in seen else "fall")
         seen.add("fall")
+    for t in report.respawns_at:
+        bar.plot([t], [-0.25], marker="^", color="tab:green", ms=8, clip_on=False,
+                 label=None if "back on his feet" in seen else "back on his feet")
+        seen.add("back on his feet")
     bar.set_ylim(-0.4, 1.4)
     bar.set_yticks([])
     bar.set_xlabel("simulated time (s)   (hatched: a stand-in drives the skill; dotted: a strike goal is set)")

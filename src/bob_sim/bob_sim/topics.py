@@ -29,6 +29,8 @@ REFERENCE_JOINT_STATES = Topic("/reference/joint_states", "sensor_msgs/msg/Joint
 # restarted simulator is handed the last run's too: it ignores a reference for another
 # episode or for a step it has not reached (the policy node resends on every new episode).
 REFERENCE = Topic("/bob/reference", "bob_interfaces/msg/ReferenceMotion", latched=True)
+# The script node's "done with this state": lock-step waits for it (sim_node's wait_for_done).
+STEP_DONE = Topic("/bob/step_done", "bob_interfaces/msg/StepDone")
 
 RESET_SERVICE = "/bob/reset"
 

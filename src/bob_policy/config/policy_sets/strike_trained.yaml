@@ -8,6 +8,7 @@
 name: strike_trained
 initial: walk                 # what an episode starts with, and where Bob goes back to
 return_after_strike: true     # once a strike goal ends (hit, timeout, failure): back to `initial`
+recover_after_fall: 2.0       # s fallen before Bob is put back on his feet, on `initial` (0: never)
 switch:
   planted_foot: true          # switch when a foot is planted (in the reference and for Bob) ...
   max_wait: 1.0               # ... or after at most this many simulated seconds

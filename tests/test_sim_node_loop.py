@@ -1,0 +1,71 @@
+"""The simulation node in its loop with the other nodes: it puts Bob on a reference
+that asks for it (the policy node's recovery after a fall), and in lock-step it waits
+for the nodes it is told to wait for (the script node's StepDone)."""
+import math
+
+import numpy as np
+from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, StepDone, TaskEvent
+
+from bob_sim import topics
+
+
+def test_a_respawn_reference_puts_bob_on_it_and_sends_the_state_again(ros, start_node):
+    start_node("bob_sim", "sim_node", "bob_sim", mode="lockstep", reference_clip="deepmimic/walk",
+               min_subscribers=1, lockstep_resend=0.2)
+    states, events = [], []
+    n = ros.node
+    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
+    n.create_subscription(TaskEvent, topics.EVENTS.name, events.append, topics.qos(topics.EVENTS))
+    pub = n.create_publisher(ReferenceMotion, topics.REFERENCE.name, topics.qos(topics.REFERENCE))
+    assert ros.spin_until(lambda: states), "no state from the simulation node"
+    first = states[-1]
+    # The walk's reference turned a quarter turn and moved 2 m along x, from clip time 0.5 s.
+    msg = ReferenceMotion(episode=first.episode, step=first.step, skill="walk", controller="policy:walk",
+                          respawn=True, clip="deepmimic/walk", clip_time=0.5, yaw=math.pi / 2)
+    msg.header.stamp = first.header.stamp
+    msg.header.frame_id = "world"
+    msg.offset.x = 2.0
+    count = len(states)
+    pub.publish(msg)
+    assert ros.spin_until(lambda: any(e.type == TaskEvent.RESPAWN for e in events))
+    back = next(e for e in events if e.type == TaskEvent.RESPAWN)
+    assert back.detail == "walk" and back.source == "bob_sim"
+    assert ros.spin_until(lambda: len(states) > count and states[-1].root_pose.position.x > 1.0)
+    s = states[-1]
+    assert s.step == first.step and s.episode == first.episode        # the same step, sent again
+    # Bob stands where the reference puts him: 2 m along x, at walking height.
+    p = s.root_pose.position
+    assert abs(p.x - 2.0) < 0.5 and p.z > 0.7
+    assert np.isfinite(list(s.joint_positions)).all()
+
+
+def test_lockstep_waits_for_step_done_and_not_for_a_node_that_went_away(ros, start_node):
+    n = ros.node        # named bob_test
+    done = n.create_publisher(StepDone, topics.STEP_DONE.name, topics.qos(topics.STEP_DONE))
+    start_node("bob_sim", "sim_node", "bob_sim", mode="lockstep", min_subscribers=1, lockstep_resend=0.2,
+               wait_for_done="bob_test")
+    states = []
+    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
+    cmd = n.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
+    assert ros.spin_until(lambda: states), "no state from the simulation node"
+    last = lambda: states[-1].step      # noqa: E731
+    episode = states[-1].episode
+    cmd.publish(JointCommand(step=0, positions=[0.0] * 28))
+    ros.spin_until(lambda: last() > 0, timeout=1.5)
+    assert last() == 0, "stepped on without bob_test's StepDone"
+    done.publish(StepDone(episode=episode, step=0, node="bob_test"))
+    assert ros.spin_until(lambda: last() == 1)
+    # Done first, then the command: the same.
+    done.publish(StepDone(episode=episode, step=1, node="bob_test"))
+    cmd.publish(JointCommand(step=1, positions=[0.0] * 28))
+    assert ros.spin_until(lambda: last() == 2)
+    # A StepDone for another step does not count.
+    done.publish(StepDone(episode=episode, step=7, node="bob_test"))
+    cmd.publish(JointCommand(step=2, positions=[0.0] * 28))
+    ros.spin_until(lambda: last() > 2, timeout=1.5)
+    assert last() == 2
+    # bob_test stops sending StepDone: lock-step goes on with the command alone.
+    n.destroy_publisher(done)
+    assert ros.spin_until(lambda: last() == 3)
+    cmd.publish(JointCommand(step=3, positions=[0.0] * 28))
+    assert ros.spin_until(lambda: last() == 4)
