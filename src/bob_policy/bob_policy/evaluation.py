@@ -42,6 +42,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     fell_at = np.full(episodes, np.nan)
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
     hits, misses = np.zeros(episodes, dtype=int), np.zeros(episodes, dtype=int)   # per target, see StrikeTask
+    why = []        # per miss: (kind, m outside the sphere, m/s inside), StrikeTask.miss_kinds
     images = []
     renderer = _renderer(env) if video or sheet else None
     for t in range(steps):
@@ -54,7 +55,10 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         if env.strike is not None:
             hits += alive & info["hit"]
             # A target replaced unhit is a miss, and so is the one a fall leaves.
-            misses += alive & (info["missed"] | (newly & ~env.strike.hit))
+            replaced, left = alive & info["missed"], alive & newly & ~env.strike.hit & ~info["missed"]
+            misses += replaced | left
+            why += env.strike.miss_kinds(np.flatnonzero(replaced), previous=True)
+            why += [("fell", float("nan"), float("nan"))] * int(left.sum())
         fell_at[newly] = (t + 1) * env.world.control_dt
         alive &= ~newly
         if not env.ref.loop and (env.frame >= env.ref.num_frames - 1).all():
@@ -62,7 +66,9 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         if renderer is not None:
             images.append(_frame(env, renderer))
     if env.strike is not None:
-        misses += alive & env.strike.pending_missed(env.frame)   # its moment came, no hit yet
+        pending = alive & env.strike.pending_missed(env.frame)   # its moment came, no hit yet
+        misses += pending
+        why += env.strike.miss_kinds(np.flatnonzero(pending))
     env.close()
     n_cycles = (steps * env.world.control_dt) / (env.ref.num_frames * env.world.control_dt)
     survived = int(np.sum(np.isnan(fell_at)))
@@ -80,7 +86,8 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         result["strike"] = {"hit_rate": float(hits.sum() / max(targets, 1)), "hits": int(hits.sum()),
                             "targets": targets,
                             "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
-                            "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed}
+                            "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed,
+                            "misses": _miss_summary(why)}
     if images:
         import imageio.v2 as imageio
         for path in (video, sheet):
@@ -94,6 +101,19 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
             imageio.imwrite(sheet, contact_sheet(images))
             result["sheet"] = str(sheet)
     return result
+
+
+def _miss_summary(why: list) -> dict:
+    """Misses by kind, so a hit rate says what would raise it: `wide` (no limb point
+    inside the sphere; by how far, median cm), `slow` (inside, never at the speed
+    rule; the median best speed), `touched` (a forbidden body first), `fell`."""
+    kinds = [k for k, _, _ in why]
+    out = {k: kinds.count(k) for k in ("wide", "slow", "touched", "fell")}
+    wide = [d for k, d, _ in why if k == "wide"]
+    slow = [v for k, _, v in why if k == "slow"]
+    out["wide_by_cm_median"] = round(float(np.median(wide)) * 100, 1) if wide else None
+    out["slow_speed_m_s_median"] = round(float(np.median(slow)), 2) if slow else None
+    return out
 
 
 def _renderer(env):

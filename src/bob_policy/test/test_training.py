@@ -160,6 +160,8 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     s = result["strike"]
     assert 6 <= s["targets"] <= 18 and 0 <= s["hits"] <= s["targets"]
     assert s["hit_rate"] == pytest.approx(s["hits"] / s["targets"])
+    m = s["misses"]         # every miss has a reason
+    assert m["wide"] + m["slow"] + m["touched"] + m["fell"] == s["targets"] - s["hits"]
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
 
 

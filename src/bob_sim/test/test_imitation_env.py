@@ -162,10 +162,13 @@ def test_a_reach_counts_a_slow_touch_that_a_strike_does_not():
             hand = env.layout.body_names.index("right_hand")
             env.strike.target[0] = env.world.sensors[0, env.world.sensor_layout.body_pos[hand]]   # on the hand, still
             _, _, _, info = env.step(np.zeros((1, 28)))
-            return bool(info["hit"][0])
+            return bool(info["hit"][0]), env.strike.miss_kinds([0])[0]
         finally:
             env.close()
-    assert touches("reach") and not touches("strike")
+    assert touches("reach")[0]
+    hit, (kind, outside, speed) = touches("strike")
+    # Not a hit, and the evaluation says why: inside the sphere, too slow.
+    assert not hit and kind == "slow" and outside == 0.0 and speed < 1.5
     with pytest.raises(ValueError, match="kind"):
         ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 1, "strike": {"kind": "grab"}}))
 
@@ -181,6 +184,7 @@ def test_a_target_the_torso_touches_first_fails_and_pays_nothing():
         assert env.strike.failed[0] and not info["hit"][0]
         assert info["terms"]["strike"][0] == 0.0
         assert env.strike.pending_missed(env.frame)[0]          # an evaluation counts it as missed
+        assert env.strike.miss_kinds([0])[0][0] == "touched"
     finally:
         env.close()
 

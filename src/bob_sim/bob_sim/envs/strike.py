@@ -97,6 +97,14 @@ class StrikeTask:
         self.hit = np.zeros(num_envs, dtype=bool)
         self.failed = np.zeros(num_envs, dtype=bool)   # touched by a forbidden body: it can no longer be hit
         self.strike_at = np.zeros(num_envs, dtype=np.int64)   # absolute reference frame of each target's strike
+        # How near each open target came to being hit (why a miss was one, for
+        # `bob eval`): the closest limb point (m from the centre) and the fastest a
+        # point inside the sphere moved toward the centre (-inf: none got inside).
+        # `previous` keeps the same for the target a world had before its latest draw.
+        self.closest = np.full(num_envs, np.inf)
+        self.fastest_inside = np.full(num_envs, -np.inf)
+        self.previous = {"closest": self.closest.copy(), "fastest_inside": self.fastest_inside.copy(),
+                         "failed": self.failed.copy()}
         self.obs_size = 4
 
     def weight(self, samples: float) -> float:
@@ -158,6 +166,10 @@ class StrikeTask:
         self.target[idx, 0] = anchor[:, 0] + dist * np.cos(yaw)
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
         self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
+        for name, now_ in (("closest", self.closest), ("fastest_inside", self.fastest_inside),
+                           ("failed", self.failed)):
+            self.previous[name][idx] = now_[idx]
+        self.closest[idx], self.fastest_inside[idx] = np.inf, -np.inf
         self.hit[idx] = False
         self.failed[idx] = False
         self.strike_at[idx] = strike
@@ -187,13 +199,33 @@ class StrikeTask:
         first_touch = np.where(touch.any(1), touch.argmax(1), steps)
         first_hit = np.where(strikes.any(1), strikes.argmax(1), steps)
         open_ = ~self.hit & ~self.failed
+        nearest = d.min(axis=(1, 2))                         # over the physics steps: a sweep past counts
+        live = open_ & ~gone
+        self.closest = np.where(live, np.minimum(self.closest, nearest), self.closest)
+        inside = np.where(d <= c.radius, speed, -np.inf).max(axis=(1, 2))
+        self.fastest_inside = np.where(live, np.maximum(self.fastest_inside, inside), self.fastest_inside)
         new_hit = open_ & (first_hit < first_touch)          # a touch in the same physics step fails it
         self.failed |= ~self.hit & (first_touch < steps) & (first_touch <= first_hit)
         self.hit |= new_hit
-        nearest = d.min(axis=(1, 2))                         # over the physics steps: a sweep past counts
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
         reward = np.where((late | self.failed) & ~self.hit, 0.0, reward)
         return reward, new_hit
+
+    def miss_kinds(self, worlds: np.ndarray, previous: bool = False) -> list[tuple[str, float, float]]:
+        """Why the (unhit) current target of each world in `worlds` is a miss, or its
+        previous one's (a looping clip's target replaced unhit): ("touched", a
+        forbidden body got there first), ("slow", a limb point got inside but never at
+        `min_speed` toward the centre), or ("wide", no limb point got inside); each
+        with how far the closest point stayed outside the sphere (m, 0 if inside) and
+        the fastest speed inside (m/s, nan if none got inside)."""
+        src = self.previous if previous else {"closest": self.closest, "fastest_inside": self.fastest_inside,
+                                              "failed": self.failed}
+        out = []
+        for w in np.asarray(worlds, dtype=int):
+            closest, fastest = float(src["closest"][w]), float(src["fastest_inside"][w])
+            kind = "touched" if src["failed"][w] else ("slow" if np.isfinite(fastest) else "wide")
+            out.append((kind, max(closest - self.cfg.radius, 0.0), fastest if np.isfinite(fastest) else float("nan")))
+        return out
 
     def _distances(self, body_pos, body_quat, point_body, point_local):
         """(N, ..., P) distances of body-fixed points to the target centre, the vectors
