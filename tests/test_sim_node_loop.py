@@ -69,3 +69,30 @@ def test_lockstep_waits_for_step_done_and_not_for_a_node_that_went_away(ros, sta
     assert ros.spin_until(lambda: last() == 3)
     cmd.publish(JointCommand(step=3, positions=[0.0] * 28))
     assert ros.spin_until(lambda: last() == 4)
+
+
+def test_lockstep_steps_on_a_command_after_a_reference_only_with_that_reference(ros, start_node):
+    """The policy node sends a skill change's reference and then its command, on two
+    topics that keep no order: the simulator must not step (and carry the root the old
+    way) before the reference is in."""
+    start_node("bob_sim", "sim_node", "bob_sim", mode="lockstep", reference_clip="deepmimic/walk",
+               root_mode="skill", min_subscribers=1, lockstep_resend=5.0)
+    n = ros.node
+    states = []
+    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
+    cmd = n.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
+    ref = n.create_publisher(ReferenceMotion, topics.REFERENCE.name, topics.qos(topics.REFERENCE))
+    assert ros.spin_until(lambda: states), "no state from the simulation node"
+    first = states[-1]
+    cmd.publish(JointCommand(step=first.step, positions=[0.0] * 28, after_reference=True))
+    ros.spin_until(lambda: states[-1].step > first.step, timeout=1.5)
+    assert states[-1].step == first.step, "stepped on a command whose reference had not come"
+    msg = ReferenceMotion(episode=first.episode, step=first.step, skill="spinkick", hold_root=True,
+                          controller="clip_tracking:deepmimic/spinkick", clip="deepmimic/spinkick")
+    msg.header.stamp = first.header.stamp
+    msg.header.frame_id = "world"
+    ref.publish(msg)
+    assert ros.spin_until(lambda: states[-1].step == first.step + 1), "the reference came; no step"
+    # A command without the flag steps at once, as before.
+    cmd.publish(JointCommand(step=first.step + 1, positions=[0.0] * 28))
+    assert ros.spin_until(lambda: states[-1].step == first.step + 2)

@@ -6,3 +6,6 @@ std_msgs/Header header
 uint64 step                  # the BobState.step this command answers (lock-step); ignored in real-time mode
 string[] joint_names         # empty: `positions` is in Bob's canonical joint order
 float64[] positions          # PD position targets, rad; finite, one per joint
+bool after_reference         # a ReferenceMotion for this step was sent just before (a skill change):
+                             # in lock-step the simulator steps on this command only once it has that
+                             # reference too (two topics keep no order between them)

@@ -41,6 +41,37 @@ CONTROL_DT = 1.0 / 30.0
 SOURCE = "bob_policy"
 
 
+class EarlyInputs:
+    """Selections and goals that arrive before the state they were sent on. The script
+    node answers each state with its selections (stamped with that state's time) and
+    goals for now (stamped just after it) as this node answers it with a command; when
+    the script is the quicker of the two, its input would apply to that same state,
+    otherwise to the next: a lock-step run would switch one step earlier or later from
+    run to run. Held here, it applies to the state after the one it was sent on, every
+    time. A stamp further ahead (a goal scheduled for later, which selects its skill at
+    once, or a wall-clock stamp) is not held."""
+
+    WINDOW_S = 0.1      # stamps up to this far past the last state answered count as early
+
+    def __init__(self):
+        self.items: list[tuple[float, object]] = []
+
+    def hold(self, sent_on: float, last_time: float, item) -> bool:
+        if last_time < sent_on <= last_time + self.WINDOW_S:
+            self.items.append((sent_on, item))
+            return True
+        return False
+
+    def due(self, now: float, last_time: float) -> list:
+        """The held items due on a state at `now` (the one before at `last_time`): those
+        sent on an earlier state; all of them when time went back (a reset)."""
+        if not self.items:
+            return []
+        due = [m for t, m in self.items if t < now - 1e-9 or now < last_time]
+        self.items = [(t, m) for t, m in self.items if not (t < now - 1e-9 or now < last_time)]
+        return due
+
+
 class PolicyNode(Node):
     def __init__(self):
         super().__init__("bob_policy")
@@ -80,6 +111,7 @@ class PolicyNode(Node):
         self.parse_times: list[float] = []     # BobState -> SkillState
         self.act_times: list[float] = []       # the skill manager and the skill's controller
         self.last_time = 0.0
+        self._early = EarlyInputs()       # selections and goals sent on a state not answered yet
         self._feet = None
         self.get_logger().info(f"controller {self.controller.name}")
 
@@ -116,6 +148,10 @@ class PolicyNode(Node):
         self.manager.pending = []
 
     def on_select(self, msg: SkillSelect) -> None:
+        if not self._early.hold(stamp_to_sec(msg.header.stamp), self.last_time, msg):
+            self._select(msg)
+
+    def _select(self, msg: SkillSelect) -> None:
         why = self.manager.select(msg.name, msg.index, list(msg.one_hot))
         if why:
             self.get_logger().warning(f"rejected: {why}")
@@ -124,6 +160,10 @@ class PolicyNode(Node):
         self._flush_events()
 
     def on_goal(self, msg: TaskGoal) -> None:
+        if not self._early.hold(stamp_to_sec(msg.header.stamp), self.last_time, msg):
+            self._goal(msg)
+
+    def _goal(self, msg: TaskGoal) -> None:
         if msg.header.frame_id not in ("", "world"):
             return          # the simulator refuses it, with the reason
         p = msg.position
@@ -150,9 +190,12 @@ class PolicyNode(Node):
     # -- every state -----------------------------------------------------------------------
     def on_state(self, msg: BobState) -> None:
         start, cpu = time.perf_counter(), time.thread_time()
+        after_reference = False
         try:
             if self.manager is not None:
                 s = self.skill_state(msg)
+                for m in self._early.due(s.time, self.last_time):
+                    self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
                 self.parse_times.append(time.perf_counter() - start)
                 self.last_time = s.time
                 started = time.perf_counter()
@@ -171,12 +214,14 @@ class PolicyNode(Node):
                     # Bob really is.
                     return
                 targets = result.targets
+                after_reference = result.reference is not None
             else:
                 targets = self.controller.act(observation(msg))
         except ValueError as exc:       # e.g. NaN in the state: say so, send nothing
             self.get_logger().error(f"step {msg.step}: {exc}")
             return
-        cmd = JointCommand(step=msg.step, positions=np.asarray(targets, dtype=float).tolist())
+        cmd = JointCommand(step=msg.step, positions=np.asarray(targets, dtype=float).tolist(),
+                           after_reference=after_reference)
         cmd.header.stamp = msg.header.stamp
         self.pub.publish(cmd)
         self.latencies.append(time.perf_counter() - start)

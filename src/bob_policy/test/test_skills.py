@@ -310,3 +310,17 @@ def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):
     assert there["switches"] == back["switches"] == 2
     # Stand-ins carry their root and track their reference: a target on its path is hit.
     assert r["strikes"]["spinkick"]["hits"] >= 1 and r["falls"] == 0
+
+
+def test_a_selection_that_comes_before_the_state_it_was_sent_on_applies_after_that_state():
+    from bob_policy.policy_node import EarlyInputs
+    early = EarlyInputs()
+    last = 10 * DT          # the policy node has answered the state at 10 DT
+    assert not early.hold(10 * DT, last, "on time")         # sent on that state: applies from the next
+    assert not early.hold(50.0, last, "far ahead")          # a wall-clock stamp: at once, not held
+    assert early.hold(11 * DT, last, "early")               # sent on the state at 11 DT, not answered yet
+    assert early.due(11 * DT, last) == []                   # ... so not for that state
+    assert early.due(12 * DT, 11 * DT) == ["early"]         # ... but for the one after it
+    assert early.due(13 * DT, 12 * DT) == []
+    assert early.hold(13 * DT, 12 * DT, "before a reset")
+    assert early.due(0.0, 12 * DT) == ["before a reset"]    # time went back: at once

@@ -193,13 +193,45 @@ def make_typestore() -> Typestore:
     Note that rosbags drops ``.msg`` default values (``int32 index -1``):
     its message classes need every field given explicitly.
     """
+    return _build_typestore({})
+
+
+def _build_typestore(own: dict[str, Any]) -> Typestore:
+    """Kilted, tf2_msgs, and bob_interfaces as installed, except the types in `own`
+    (definitions parsed from a bag), which are used instead."""
     store = get_typestore(_TYPESTORE)
     typs: dict[str, Any] = {}
     for path in sorted(_bob_interfaces_msg_dir().glob("*.msg")):
-        typs.update(get_types_from_msg(path.read_text(), f"bob_interfaces/msg/{path.stem}"))
+        name = f"bob_interfaces/msg/{path.stem}"
+        if name not in own:
+            typs.update(get_types_from_msg(path.read_text(), name))
     if "tf2_msgs/msg/TFMessage" not in store.fielddefs:
         typs.update(get_types_from_msg(_TFMESSAGE, "tf2_msgs/msg/TFMessage"))
+    typs.update(own)
     store.register(typs)
+    return store
+
+
+def _store_for(connections: list[Connection]) -> Typestore:
+    """The store to read a bag with. The shared one, unless the bag embeds a
+    bob_interfaces message as it was when recorded and that differs from the installed
+    one (a field added since, e.g. JointCommand.after_reference): then a store of the
+    bag's own definitions, so a bag recorded by an earlier version still reads (CDR has
+    no field names: read with the new definition, it would fail or read garbage)."""
+    store = make_typestore()
+    own: dict[str, Any] = {}
+    for conn in connections:
+        if (conn.msgtype.startswith("bob_interfaces/") and conn.msgtype in store.fielddefs
+                and conn.msgdef.format == MessageDefinitionFormat.MSG and conn.msgdef.data):
+            try:
+                embedded = get_types_from_msg(conn.msgdef.data, conn.msgtype)
+            except (TypesysError, IndexError, ValueError) as exc:
+                raise BagError(f"bad definition of {conn.msgtype} embedded in the bag: {exc}") from exc
+            if embedded[conn.msgtype] != store.fielddefs[conn.msgtype]:
+                own[conn.msgtype] = embedded[conn.msgtype]
+    if own:
+        store = _build_typestore(own)
+    _ensure_types(store, connections)
     return store
 
 
@@ -583,8 +615,9 @@ def read_bag(
     ``path`` is a bag folder (closed, or left unclosed by a killed sqlite3
     recorder) or a single ``.db3``/``.mcap`` file.  ``topics`` restricts the
     output; naming a topic the bag lacks is an error.  Messages are rosbags
-    objects deserialized with ``make_typestore()`` (types the store lacks are
-    taken from the definitions embedded in the bag).  Unlike plain rosbags,
+    objects deserialized with ``make_typestore()`` (types the store lacks, and
+    bob_interfaces types whose embedded definition differs from the installed
+    one, are taken from the definitions embedded in the bag).  Unlike plain rosbags,
     trailing bytes after a complete CDR message are accepted.
 
     The bag is checked when ``read_bag`` is called (so a missing bag raises
@@ -600,19 +633,19 @@ def read_bag(
         wanted = set(topics) if topics is not None else available
         if missing := wanted - available:
             raise BagError(f"bag {path} has no topic(s) {sorted(missing)}; it has {sorted(available)}")
-        _ensure_types(make_typestore(), [c for c in reader.connections if c.topic in wanted])
+        _store_for([c for c in reader.connections if c.topic in wanted])
     finally:
         reader.close()
     return _iterate(path, wanted)
 
 
 def _iterate(path: str | Path, wanted: set[str]) -> Iterator[tuple[str, str, int, object]]:
-    store = make_typestore()
     reader, _ = _open(path)
     try:
         conns = [c for c in reader.connections if c.topic in wanted]
         if not conns:
             return
+        store = _store_for(conns)
         for conn, stamp, raw in reader.messages(connections=conns):
             try:
                 msg = _deserialize(store, raw, conn.msgtype)

@@ -111,7 +111,10 @@ class ScriptNode(Node):
                     goal = TaskGoal(id=s.id, type=TaskGoal.STRIKE, radius=s.radius, limb=s.limb,
                                     min_speed=s.min_speed, timeout=s.timeout)
                     goal.position.x, goal.position.y, goal.position.z = (float(v) for v in pos)
-                goal.header.stamp = stamp(at)         # in effect from then (the simulator holds it)
+                # In effect from then (the simulator holds it); one sent for now, from just after
+                # it: the next step, whether the goal reaches the simulator before this StepDone
+                # or after (two topics keep no order), so lock-step runs set it on the same step.
+                goal.header.stamp = stamp(max(at, now + 1e-6))
                 goal.header.frame_id = "world"
                 self.pub_goal.publish(goal)
             self.script.mark_sent(number)

@@ -135,6 +135,8 @@ class SimNode(Node):
         self._done: dict[str, tuple[int, int]] = {}      # node -> (episode, step) it is done with
         self._done_alive: set[str] = set()               # of those, the ones seen publishing
         self._commanded = -1                             # the step whose command is in (lock-step)
+        self._needs_reference = False                    # ... and that command follows a reference
+        self._referenced = -1                            # the step of the last reference taken in
         if self._done_names:
             self.create_subscription(StepDone, topics.STEP_DONE.name, self.on_step_done,
                                      topics.qos(topics.STEP_DONE))
@@ -198,6 +200,7 @@ class SimNode(Node):
             if msg.step != self.sim.step_count:
                 return      # a stale or duplicate answer: lock-step ignores it
             self._commanded = msg.step
+            self._needs_reference = msg.after_reference
             self._step_if_ready()
 
     def on_step_done(self, msg: StepDone) -> None:
@@ -210,10 +213,12 @@ class SimNode(Node):
         of `wait_for_done` that is still there is done with this state."""
         if self._commanded != self.sim.step_count:
             return
+        if self._needs_reference and self._referenced != self.sim.step_count:
+            return      # the skill change's reference is still on its way: the root mode it sets applies now
         now = (self.sim.episode, self.sim.step_count)
         if any(self._done.get(n, (-1, -1)) != now for n in self._done_alive):
             return
-        self._commanded = -1
+        self._commanded, self._needs_reference = -1, False
         self.advance()
 
     def _refresh_done_nodes(self) -> None:
@@ -257,6 +262,15 @@ class SimNode(Node):
             self.get_logger().info(f"ignoring the reference for episode {msg.episode}, step {msg.step} "
                                    f"(now episode {self.sim.episode}, step {self.sim.step_count})")
             return
+        try:
+            self._take_reference(msg)
+        finally:
+            # Taken in, or refused with the reason: either way a command waiting on it may go.
+            self._referenced = msg.step
+            if self.mode == "lockstep" and self._started and not self.done:
+                self._step_if_ready()
+
+    def _take_reference(self, msg: ReferenceMotion) -> None:
         numbers = (msg.clip_time, msg.yaw, msg.offset.x, msg.offset.y, msg.offset.z)
         try:
             if not all(np.isfinite(numbers)):
@@ -294,7 +308,7 @@ class SimNode(Node):
             response.episode = self.sim.episode
             return response
         self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
-        self._commanded = -1
+        self._commanded, self._needs_reference = -1, False
         self.pub_events.publish(event_msg(event, self.sim.time, SOURCE))
         self.publish_all()
         response.success, response.message, response.episode = True, event.detail, self.sim.episode
@@ -347,6 +361,13 @@ class SimNode(Node):
             return
         if self.mode == "lockstep" and now - self._last_publish_wall > float(
                 self.get_parameter("lockstep_resend").value):
+            if self._needs_reference and self._commanded == self.sim.step_count:
+                # Its reference never came (refused as another episode's): step on the command.
+                self.get_logger().warning(f"step {self.sim.step_count}: the command's reference did not "
+                                          "arrive; stepping without it")
+                self._needs_reference = False
+                self._step_if_ready()
+                return
             self.publish_state()
 
     def _missing_subscribers(self) -> list[str]:

@@ -12,6 +12,7 @@ import textwrap
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -533,3 +534,26 @@ def test_killed_recorder_mcap_is_unreadable(tmp_path):
         read_bag(folder)
     with pytest.raises(BagError, match="mcap"):
         bag_summary(folder)
+
+
+def test_a_bag_recorded_before_a_message_gained_a_field_still_reads(tmp_path):
+    """A bag keeps each type's definition as it was recorded; JointCommand has gained
+    a field since (after_reference), and CDR has no field names: the bag's own
+    definition must be used to read it."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    old_text = "std_msgs/Header header\nuint64 step\nstring[] joint_names\nfloat64[] positions\n"
+    old = get_typestore(Stores.ROS2_KILTED)
+    old.register(get_types_from_msg(old_text, "bob_interfaces/msg/JointCommand"))
+    Cmd, Header, Time = (old.types[t] for t in ("bob_interfaces/msg/JointCommand", "std_msgs/msg/Header",
+                                                 "builtin_interfaces/msg/Time"))
+    folder = tmp_path / "old"
+    rec = BagRecorder(folder, typestore=old)
+    rec.add_topic("/bob/command", "bob_interfaces/msg/JointCommand")
+    for step in range(3):
+        rec.write("/bob/command", 10 + step, Cmd(header=Header(stamp=Time(sec=step, nanosec=0), frame_id=""),
+                                                 step=step, joint_names=[], positions=np.full(28, 0.5 * step)))
+    rec.close()
+    assert "after_reference" in [f[0] for f in make_typestore().fielddefs["bob_interfaces/msg/JointCommand"][1]]
+    msgs = [m for _, _, _, m in read_bag(folder)]
+    assert [m.step for m in msgs] == [0, 1, 2]
+    assert list(msgs[2].positions) == [1.0] * 28 and not hasattr(msgs[2], "after_reference")
