@@ -25,11 +25,6 @@ env:
     height: [1.3, 1.4]
     radius: 0.2
     min_speed: 1.5
-    # Task reward before a hit: exp(-reward_scale * d^2), d the closest limb point's
-    # distance outside the sphere. The first 7.97 M samples used DeepMimic's 4, under
-    # which a foot 5 cm wide earns 0.99 of a hit until the strike moment; 16 makes it 0.96
-    # and a foot 20 cm wide 0.53, for the near misses that were 18 of the 45.
-    reward_scale: 16.0
     weight: 0.3
     weight_ramp_samples: 1.0e6   # the task's share grows slowly, so the imitation is not unlearned
     respawn_after_s: 0.6
