@@ -44,7 +44,7 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 11.7e6       # shipped: 8.68 M, then 3 M with handovers from the walk policy
+  max_samples: 11.7e6       # shipped: 10.65 M (8.68 M, then 1.97 M with handovers from the walk policy)
   max_wall_s: 14400
   seed: 1
   checkpoint_every: 10
