@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, StepDone, TaskEvent
+from bob_interfaces.srv import ResetSim
 
 from bob_sim import topics
 
@@ -96,3 +97,19 @@ def test_lockstep_steps_on_a_command_after_a_reference_only_with_that_reference(
     # A command without the flag steps at once, as before.
     cmd.publish(JointCommand(step=first.step + 1, positions=[0.0] * 28))
     assert ros.spin_until(lambda: states[-1].step == first.step + 2)
+    # After a reset (steps count from 0 again), a reference of the episode before does
+    # not stand in for the new episode's.
+    reset = n.create_client(ResetSim, topics.RESET_SERVICE)
+    assert reset.wait_for_service(timeout_sec=10)
+    future = reset.call_async(ResetSim.Request(mode="default"))
+    assert ros.spin_until(future.done) and future.result().success
+    episode = future.result().episode
+    assert ros.spin_until(lambda: states[-1].episode == episode)
+    start = states[-1].step
+    cmd.publish(JointCommand(step=start, positions=[0.0] * 28, after_reference=True))
+    ros.spin_until(lambda: states[-1].step > start, timeout=1.5)
+    assert states[-1].step == start, "stepped on the old episode's reference"
+    msg.episode, msg.step = episode, start
+    msg.header.stamp = states[-1].header.stamp
+    ref.publish(msg)
+    assert ros.spin_until(lambda: states[-1].step == start + 1)

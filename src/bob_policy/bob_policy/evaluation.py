@@ -58,7 +58,10 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
             replaced, left = alive & info["missed"], alive & newly & ~env.strike.hit & ~info["missed"]
             misses += replaced | left
             why += env.strike.miss_kinds(np.flatnonzero(replaced), previous=True)
-            why += [("fell", float("nan"), float("nan"))] * int(left.sum())
+            # A fall's target: missed already if its moment had come (or a torso touched it).
+            came = left & env.strike.pending_missed(env.frame)
+            why += env.strike.miss_kinds(np.flatnonzero(came))
+            why += [("fell", float("nan"), float("nan"))] * int((left & ~came).sum())
         fell_at[newly] = (t + 1) * env.world.control_dt
         alive &= ~newly
         if not env.ref.loop and (env.frame >= env.ref.num_frames - 1).all():

@@ -21,6 +21,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import rclpy
@@ -48,28 +49,41 @@ class EarlyInputs:
     the script is the quicker of the two, its input would apply to that same state,
     otherwise to the next: a lock-step run would switch one step earlier or later from
     run to run. Held here, it applies to the state after the one it was sent on, every
-    time. A stamp further ahead (a goal scheduled for later, which selects its skill at
-    once, or a wall-clock stamp) is not held."""
+    time: held when stamped for a state this node has not answered yet (within a
+    control step after the last one answered, or back in time: a new episode's), due
+    once that state has been answered. A stamp further ahead (a goal scheduled for
+    later, which selects its skill at once; a wall-clock stamp) is not held, and
+    nothing is held longer than a control step past its stamp."""
 
-    WINDOW_S = 0.1      # stamps up to this far past the last state answered count as early
+    EPS = 1e-5          # s: stamps this close are the same state (goals are stamped 1 us after theirs)
 
-    def __init__(self):
-        self.items: list[tuple[float, object]] = []
+    def __init__(self, dt: float):
+        self.window = 1.5 * dt
+        self.items: list[list] = []          # [sent_on, item, its state answered]
+        self.answered: Optional[float] = None    # time of the last state answered
 
-    def hold(self, sent_on: float, last_time: float, item) -> bool:
-        if last_time < sent_on <= last_time + self.WINDOW_S:
-            self.items.append((sent_on, item))
-            return True
-        return False
+    def hold(self, sent_on: float, item) -> bool:
+        a, w = self.answered, self.window
+        if a is None:
+            early = sent_on <= w             # before the first state: sent on one of the first
+        else:
+            early = a + self.EPS < sent_on <= a + w or sent_on < a - w
+        if early:
+            self.items.append([sent_on, item, False])
+        return early
 
-    def due(self, now: float, last_time: float) -> list:
-        """The held items due on a state at `now` (the one before at `last_time`): those
-        sent on an earlier state; all of them when time went back (a reset)."""
-        if not self.items:
-            return []
-        due = [m for t, m in self.items if t < now - 1e-9 or now < last_time]
-        self.items = [(t, m) for t, m in self.items if not (t < now - 1e-9 or now < last_time)]
-        return due
+    def due(self, now: float) -> list:
+        """Before answering the state at `now`: the held items due on it."""
+        out, keep = [], []
+        for entry in self.items:
+            sent_on, item, seen = entry
+            if (seen and now > sent_on + self.EPS) or now > sent_on + self.window:
+                out.append(item)
+            else:
+                entry[2] = seen or now >= sent_on - self.EPS
+                keep.append(entry)
+        self.items = keep
+        return out
 
 
 class PolicyNode(Node):
@@ -111,7 +125,7 @@ class PolicyNode(Node):
         self.parse_times: list[float] = []     # BobState -> SkillState
         self.act_times: list[float] = []       # the skill manager and the skill's controller
         self.last_time = 0.0
-        self._early = EarlyInputs()       # selections and goals sent on a state not answered yet
+        self._early = EarlyInputs(self.dt)    # selections and goals sent on a state not answered yet
         self._feet = None
         self.get_logger().info(f"controller {self.controller.name}")
 
@@ -148,7 +162,7 @@ class PolicyNode(Node):
         self.manager.pending = []
 
     def on_select(self, msg: SkillSelect) -> None:
-        if not self._early.hold(stamp_to_sec(msg.header.stamp), self.last_time, msg):
+        if not self._early.hold(stamp_to_sec(msg.header.stamp), msg):
             self._select(msg)
 
     def _select(self, msg: SkillSelect) -> None:
@@ -160,7 +174,7 @@ class PolicyNode(Node):
         self._flush_events()
 
     def on_goal(self, msg: TaskGoal) -> None:
-        if not self._early.hold(stamp_to_sec(msg.header.stamp), self.last_time, msg):
+        if not self._early.hold(stamp_to_sec(msg.header.stamp), msg):
             self._goal(msg)
 
     def _goal(self, msg: TaskGoal) -> None:
@@ -194,8 +208,9 @@ class PolicyNode(Node):
         try:
             if self.manager is not None:
                 s = self.skill_state(msg)
-                for m in self._early.due(s.time, self.last_time):
+                for m in self._early.due(s.time):
                     self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
+                self._early.answered = s.time
                 self.parse_times.append(time.perf_counter() - start)
                 self.last_time = s.time
                 started = time.perf_counter()

@@ -312,15 +312,36 @@ def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):
     assert r["strikes"]["spinkick"]["hits"] >= 1 and r["falls"] == 0
 
 
-def test_a_selection_that_comes_before_the_state_it_was_sent_on_applies_after_that_state():
+def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_state():
+    """The policy node's EarlyInputs: a selection (stamped with the state it was sent on)
+    or a goal for now (stamped 1 us after it) applies to the state after that one,
+    whether it reached the policy node before that state or after."""
     from bob_policy.policy_node import EarlyInputs
-    early = EarlyInputs()
-    last = 10 * DT          # the policy node has answered the state at 10 DT
-    assert not early.hold(10 * DT, last, "on time")         # sent on that state: applies from the next
-    assert not early.hold(50.0, last, "far ahead")          # a wall-clock stamp: at once, not held
-    assert early.hold(11 * DT, last, "early")               # sent on the state at 11 DT, not answered yet
-    assert early.due(11 * DT, last) == []                   # ... so not for that state
-    assert early.due(12 * DT, 11 * DT) == ["early"]         # ... but for the one after it
-    assert early.due(13 * DT, 12 * DT) == []
-    assert early.hold(13 * DT, 12 * DT, "before a reset")
-    assert early.due(0.0, 12 * DT) == ["before a reset"]    # time went back: at once
+
+    def applied_on(sent_on, arrives_after):
+        """The state (index) an input sent on state `sent_on` applies to, arriving after
+        the policy node answered state `arrives_after`."""
+        early = EarlyInputs(DT)
+        for k in range(arrives_after + 1):
+            assert early.due(k * DT) == []
+            early.answered = k * DT
+        if not early.hold(sent_on, "x"):
+            return arrives_after + 1                    # at once: from the next state answered
+        for k in range(arrives_after + 1, arrives_after + 5):
+            if early.due(k * DT) == ["x"]:
+                return k
+            early.answered = k * DT
+    for stamp in (10 * DT, 10 * DT + 1e-6):            # a selection; a goal for now
+        assert applied_on(stamp, arrives_after=9) == 11         # before state 10 was answered: held
+        assert applied_on(stamp, arrives_after=10) == 11        # after: at once
+    early = EarlyInputs(DT)
+    early.answered = 10 * DT
+    assert not early.hold(50.0, "far ahead")                    # a goal for later, a wall-clock stamp
+    assert not early.hold(10 * DT + 0.3, "scheduled")          # a goal 0.3 s ahead selects its skill at once
+    # A new episode's first state (time went back), sent on before this node answered it.
+    assert early.hold(0.0, "new episode")
+    assert early.due(0.0) == [] and early.due(DT) == ["new episode"]
+    # Never held longer than a control step past its stamp (a state it waited for was skipped).
+    early.answered = 20 * DT
+    assert early.hold(21 * DT, "skipped")
+    assert early.due(23 * DT) == ["skipped"]

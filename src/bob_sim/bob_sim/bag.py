@@ -227,8 +227,9 @@ def _store_for(connections: list[Connection]) -> Typestore:
                 embedded = get_types_from_msg(conn.msgdef.data, conn.msgtype)
             except (TypesysError, IndexError, ValueError) as exc:
                 raise BagError(f"bad definition of {conn.msgtype} embedded in the bag: {exc}") from exc
-            if embedded[conn.msgtype] != store.fielddefs[conn.msgtype]:
-                own[conn.msgtype] = embedded[conn.msgtype]
+            # The type and any bob_interfaces type it holds, as recorded.
+            own.update({name: fields for name, fields in embedded.items() if name.startswith("bob_interfaces/")
+                        and name in store.fielddefs and fields != store.fielddefs[name]})
     if own:
         store = _build_typestore(own)
     _ensure_types(store, connections)

@@ -136,7 +136,11 @@ class SimNode(Node):
         self._done_alive: set[str] = set()               # of those, the ones seen publishing
         self._commanded = -1                             # the step whose command is in (lock-step)
         self._needs_reference = False                    # ... and that command follows a reference
-        self._referenced = -1                            # the step of the last reference taken in
+        # Which state the last reference answered: a serial that every new state (a step,
+        # a reset, Bob put on a reference and that state sent again) moves on, so a
+        # command after a reference waits for one sent on its own state.
+        self._state_serial = 0
+        self._referenced = -1
         if self._done_names:
             self.create_subscription(StepDone, topics.STEP_DONE.name, self.on_step_done,
                                      topics.qos(topics.STEP_DONE))
@@ -213,7 +217,7 @@ class SimNode(Node):
         of `wait_for_done` that is still there is done with this state."""
         if self._commanded != self.sim.step_count:
             return
-        if self._needs_reference and self._referenced != self.sim.step_count:
+        if self._needs_reference and self._referenced != self._state_serial:
             return      # the skill change's reference is still on its way: the root mode it sets applies now
         now = (self.sim.episode, self.sim.step_count)
         if any(self._done.get(n, (-1, -1)) != now for n in self._done_alive):
@@ -262,11 +266,12 @@ class SimNode(Node):
             self.get_logger().info(f"ignoring the reference for episode {msg.episode}, step {msg.step} "
                                    f"(now episode {self.sim.episode}, step {self.sim.step_count})")
             return
+        # Taken in, or refused with the reason: either way a command waiting on it may go
+        # (noted first: putting Bob on it below sends a new state).
+        self._referenced = self._state_serial
         try:
             self._take_reference(msg)
         finally:
-            # Taken in, or refused with the reason: either way a command waiting on it may go.
-            self._referenced = msg.step
             if self.mode == "lockstep" and self._started and not self.done:
                 self._step_if_ready()
 
@@ -285,11 +290,13 @@ class SimNode(Node):
             if msg.respawn:
                 # Recovery after a fall: Bob on the reference, and that state sent again.
                 self.pub_events.publish(event_msg(self.sim.respawn(msg.skill), self.sim.time, SOURCE))
+                self._state_serial += 1
                 self.publish_state()
             elif self.root_per_skill and held and not msg.hold_root:
                 # A trained skill takes over from a carried one: Bob on its reference, and
                 # that state sent again (same step), which the policy node answers.
                 self.sim.place_on_reference()
+                self._state_serial += 1
                 self.publish_state()
         except (ValueError, ClipError) as exc:
             self._reject(f"reference {msg.clip!r} for skill {msg.skill!r}: {exc}")
@@ -309,6 +316,7 @@ class SimNode(Node):
             return response
         self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
         self._commanded, self._needs_reference = -1, False
+        self._state_serial += 1
         self.pub_events.publish(event_msg(event, self.sim.time, SOURCE))
         self.publish_all()
         response.success, response.message, response.episode = True, event.detail, self.sim.episode
@@ -319,6 +327,7 @@ class SimNode(Node):
         if self.scheduled_goal is not None and self.sim.time >= self.scheduled_goal[0] - 1e-9:
             self._set_goal(self.scheduled_goal[1])
         events = self.sim.step(self.targets)
+        self._state_serial += 1
         for e in events:
             self.pub_events.publish(event_msg(e, self.sim.time, SOURCE))
             if e.type in (EventType.HIT, EventType.SUCCESS, EventType.FAILED, EventType.TIMEOUT):
