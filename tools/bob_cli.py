@@ -14,6 +14,7 @@ VERBS = {
     "view": ("bob_sim.bag_view", "draw a bag as RViz would (video and pictures)"),
     "eval-bag": ("bob_sim.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
     "bag-info": ("bob_sim.bag_cli", "topics, types, counts and duration of a bag"),
+    "bag-diff": ("bob_sim.bag_diff", "do two bags hold the same run? (lock-step runs repeat exactly)"),
     "bench": (None, "benchmarks: `bench sim` (physics, node lock-step rate), `bench app` (the strike app's loop), "
                     "`bench retarget`, `bench train`"),
     "train": ("bob_policy.training", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),

@@ -557,3 +557,30 @@ def test_a_bag_recorded_before_a_message_gained_a_field_still_reads(tmp_path):
     msgs = [m for _, _, _, m in read_bag(folder)]
     assert [m.step for m in msgs] == [0, 1, 2]
     assert list(msgs[2].positions) == [1.0] * 28 and not hasattr(msgs[2], "after_reference")
+
+
+def test_bag_diff_finds_the_first_message_where_two_runs_part(tmp_path, ts):
+    from bob_sim.bag_diff import compare
+    Cmd, Header, Time = (ts.types[t] for t in ("bob_interfaces/msg/JointCommand", "std_msgs/msg/Header",
+                                                "builtin_interfaces/msg/Time"))
+
+    def record(name, wobble_at=None):
+        rec = BagRecorder(tmp_path / name)
+        rec.add_topic("/bob/command", "bob_interfaces/msg/JointCommand")
+        rec.add_topic("/chatter", "std_msgs/msg/String")
+        for step in range(5):
+            q = np.full(28, 0.1 * step)
+            if step == wobble_at:
+                q[3] += 1e-12                   # floats are compared exactly
+            rec.write("/bob/command", 1000 * step + len(name),    # the recorder's clock differs: ignored
+                      Cmd(header=Header(stamp=Time(sec=step, nanosec=0), frame_id=""), step=step,
+                          joint_names=[], positions=q, after_reference=False))
+        rec.write("/chatter", 1, _string(ts, "hello"))
+        rec.close()
+        return tmp_path / name
+
+    a, same, other = record("a"), record("same"), record("other", wobble_at=3)
+    assert set(compare(a, same).values()) == {None}
+    diff = compare(a, other)
+    assert diff["/chatter"] is None
+    assert diff["/bob/command"].startswith("message 3 (step 3): positions[3]")
