@@ -123,7 +123,20 @@ def load_optimizer(optimizer: torch.optim.Optimizer, folder: Path) -> bool:
         for key in f.keys():
             i, name = key.split(".", 1)
             state.setdefault(int(i), {})[name] = f.get_tensor(key)
-    optimizer.load_state_dict({"state": state, "param_groups": groups})
+    current = optimizer.state_dict()["param_groups"]
+    if len(groups) != len(current):
+        # Saved with fewer groups (one, before the critic got a rate of its own): the same
+        # parameters in the same order, split as now, each keeping its moments.
+        if [i for g in groups for i in g["params"]] != [i for g in current for i in g["params"]]:
+            raise CheckpointError(f"{path}: optimizer state for {len(groups)} parameter groups, "
+                                  f"this trainer has {len(current)} with other parameters")
+        saved = {k: v for k, v in groups[0].items() if k != "params"}
+        groups = [{**saved, **{k: v for k, v in g.items() if k not in saved}, "params": g["params"]}
+                  for g in current]
+    try:
+        optimizer.load_state_dict({"state": state, "param_groups": groups})
+    except (ValueError, KeyError) as exc:
+        raise CheckpointError(f"{path}: optimizer state does not fit this trainer ({exc})") from None
     return True
 
 

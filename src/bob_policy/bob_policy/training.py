@@ -134,6 +134,7 @@ class Trainer:
         self.samples, self.iterations, self.wall = int(t["samples"]), int(t["iterations"]), float(t["wall_s"])
         self.init = t.get("init")
         self.ppo.learning_rate = float(t.get("learning_rate", self.ppo.learning_rate))
+        self.ppo.apply_learning_rates()
         self.env.samples = self.samples
         self.history = t.get("history", [])
         print(f"[train] resumed {folder}: {self.samples / 1e6:.2f} M samples, {self.wall / 60:.1f} min", flush=True)

@@ -229,3 +229,36 @@ def test_a_one_shot_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatc
     handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0),
                                     episodes=4, depth=0)
     assert seen[1].transitions is None       # one level deep only
+
+
+def test_a_one_group_optimizer_state_resumes_with_the_critic_on_a_rate_of_its_own(tmp_path):
+    """Every shipped optimizer state is one Adam group; the trainer now keeps the critic
+    in a group of its own (ppo.critic_learning_rate). The moments carry over parameter
+    for parameter, and the KL schedule then moves the actor's rate only."""
+    from bob_policy.checkpoint import load_optimizer, save_checkpoint
+    from bob_policy.ppo.algorithm import PPO, PPOConfig
+    torch.manual_seed(0)
+    model = ActorCritic(10, 4, (16,), (16,))
+    old = torch.optim.Adam(model.parameters(), lr=3e-4)
+    obs = torch.randn(8, 10)
+    (model.actor(obs).pow(2).sum() + model.critic(obs).pow(2).sum() + model.log_std.sum()).backward()
+    old.step()
+    folder = save_checkpoint(tmp_path / "one_group", model, {}, optimizer=old)
+    ppo = PPO(model, PPOConfig(critic_learning_rate=1e-3))
+    assert [g["role"] for g in ppo.optimizer.param_groups] == ["actor", "critic"]   # log_std with the actor
+    assert load_optimizer(ppo.optimizer, folder)
+    for p in model.parameters():
+        torch.testing.assert_close(ppo.optimizer.state[p]["exp_avg"], old.state[p]["exp_avg"])
+    ppo.learning_rate = 1e-4
+    ppo._adapt_learning_rate(kl=1.0)            # far over the KL target: the actor's rate drops
+    rates = {g["role"]: g["lr"] for g in ppo.optimizer.param_groups}
+    assert rates["actor"] < 1e-4 and rates["critic"] == 1e-3
+    # Unset, the critic follows the actor's rate, as every shipped policy was trained.
+    shared = PPO(model, PPOConfig())
+    shared.learning_rate = 1e-4
+    shared._adapt_learning_rate(kl=1.0)
+    assert len({g["lr"] for g in shared.optimizer.param_groups}) == 1
+    # Another network's state is refused with the reason.
+    other = PPO(ActorCritic(10, 4, (16, 16), (16,)), PPOConfig())
+    with pytest.raises(CheckpointError, match="optimizer state"):
+        load_optimizer(other.optimizer, folder)

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import groupby
+from typing import Optional
 
 import torch
 from torch import nn
@@ -22,6 +24,11 @@ class PPOConfig:
     clip: float = 0.2
     learning_rate: float = 3e-4
     desired_kl: float = 0.01        # the learning rate adapts to keep KL near this (rsl_rl's schedule)
+    # None: the critic steps at the actor's KL-adapted rate (rsl_rl's way, and how every shipped
+    # policy was trained). A number: the critic's own fixed rate. The KL schedule is about the
+    # policy; late in a run it holds the rate near its 1e-5 floor, where the value function
+    # barely follows a changing task (DeepMimic steps its critic separately for this reason).
+    critic_learning_rate: Optional[float] = None
     value_coef: float = 1.0
     entropy_coef: float = 0.0
     max_grad_norm: float = 1.0
@@ -34,11 +41,26 @@ class PPOConfig:
         return from_mapping(cls, d, "ppo")
 
 
+def parameter_groups(model: nn.Module) -> list[dict]:
+    """The model's parameters as optimizer groups by role ("critic" or "actor", the
+    exploration noise included), each a run of consecutive parameters, so the groups
+    keep the order of model.parameters(): an optimizer state saved as one group (before
+    the critic had a rate of its own) maps onto them index for index."""
+    role = lambda item: "critic" if item[0].startswith("critic.") else "actor"  # noqa: E731
+    return [{"params": [p for _, p in run], "role": key} for key, run in groupby(model.named_parameters(), key=role)]
+
+
 class PPO:
     def __init__(self, model: ActorCritic, cfg: PPOConfig):
         self.model, self.cfg = model, cfg
-        self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
+        self.optimizer = torch.optim.Adam(parameter_groups(model), lr=cfg.learning_rate)
         self.learning_rate = cfg.learning_rate
+        self.apply_learning_rates()
+
+    def apply_learning_rates(self) -> None:
+        for g in self.optimizer.param_groups:
+            critic_own = g.get("role") == "critic" and self.cfg.critic_learning_rate is not None
+            g["lr"] = self.cfg.critic_learning_rate if critic_own else self.learning_rate
 
     def _adapt_learning_rate(self, kl: float) -> None:
         """rsl_rl's KL schedule, applied once per epoch on the epoch's mean KL.
@@ -55,8 +77,7 @@ class PPO:
             self.learning_rate = max(1e-5, self.learning_rate / 1.5)
         elif kl < 0.5 * cfg.desired_kl:
             self.learning_rate = min(1e-3, self.learning_rate * 1.5)
-        for g in self.optimizer.param_groups:
-            g["lr"] = self.learning_rate
+        self.apply_learning_rates()
 
     def update(self, storage: RolloutStorage) -> dict[str, float]:
         cfg, model = self.cfg, self.model
