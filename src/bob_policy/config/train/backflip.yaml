@@ -20,6 +20,6 @@ ppo:
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
   max_samples: 60.0e6
-  max_wall_s: 14400
+  max_wall_s: 28800         # counted over resumes: the shipped flips are past 4 h
   seed: 1
   checkpoint_every: 10
