@@ -73,7 +73,7 @@ class EarlyInputs:
         return early
 
     def due(self, now: float) -> list:
-        """Before answering the state at `now`: the held items due on it."""
+        """The held items due on the state at `now`, which this node now answers."""
         out, keep = [], []
         for entry in self.items:
             sent_on, item, seen = entry
@@ -83,6 +83,7 @@ class EarlyInputs:
                 entry[2] = seen or now >= sent_on - self.EPS
                 keep.append(entry)
         self.items = keep
+        self.answered = now
         return out
 
 
@@ -210,7 +211,6 @@ class PolicyNode(Node):
                 s = self.skill_state(msg)
                 for m in self._early.due(s.time):
                     self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
-                self._early.answered = s.time
                 self.parse_times.append(time.perf_counter() - start)
                 self.last_time = s.time
                 started = time.perf_counter()

@@ -307,11 +307,14 @@ class StepResult:
     # A trained skill takes over from a carried one: a simulator in root_mode `skill` puts
     # Bob on the new reference and sends the state again; the command is for that state.
     handover: bool = False
-    # Recovery after a fall: the simulator puts Bob on the new reference wherever it runs
-    # and sends the state again; the command is for that state, as at a handover.
-    respawn: bool = False
     events: list = field(default_factory=list)      # bob_sim.tasks.Event
     log: list = field(default_factory=list)         # lines for the node's logger
+
+    @property
+    def respawn(self) -> bool:
+        """Recovery after a fall: the simulator puts Bob on the new reference wherever it
+        runs and sends the state again; the command is for that state, as at a handover."""
+        return self.reference is not None and self.reference.respawn
 
 
 class PoseMatcher(FrameMatcher):
@@ -595,7 +598,6 @@ class SkillManager:
                                            r.clip, self.placement, hold_root=r.kind == "clip_tracking",
                                            respawn=respawn)
         result.handover = held and not result.reference.hold_root
-        result.respawn = respawn
         self.reference = result.reference
 
     def _strike_input(self, s: SkillState) -> StrikeInput:

@@ -324,13 +324,11 @@ def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_
         early = EarlyInputs(DT)
         for k in range(arrives_after + 1):
             assert early.due(k * DT) == []
-            early.answered = k * DT
         if not early.hold(sent_on, "x"):
             return arrives_after + 1                    # at once: from the next state answered
         for k in range(arrives_after + 1, arrives_after + 5):
             if early.due(k * DT) == ["x"]:
                 return k
-            early.answered = k * DT
     for stamp in (10 * DT, 10 * DT + 1e-6):            # a selection; a goal for now
         assert applied_on(stamp, arrives_after=9) == 11         # before state 10 was answered: held
         assert applied_on(stamp, arrives_after=10) == 11        # after: at once

@@ -634,19 +634,19 @@ def read_bag(
         wanted = set(topics) if topics is not None else available
         if missing := wanted - available:
             raise BagError(f"bag {path} has no topic(s) {sorted(missing)}; it has {sorted(available)}")
-        _store_for([c for c in reader.connections if c.topic in wanted])
+        store = _store_for([c for c in reader.connections if c.topic in wanted])
     finally:
         reader.close()
-    return _iterate(path, wanted)
+    return _iterate(path, wanted, store)
 
 
-def _iterate(path: str | Path, wanted: set[str]) -> Iterator[tuple[str, str, int, object]]:
+def _iterate(path: str | Path, wanted: set[str],
+             store: Typestore) -> Iterator[tuple[str, str, int, object]]:
     reader, _ = _open(path)
     try:
         conns = [c for c in reader.connections if c.topic in wanted]
         if not conns:
             return
-        store = _store_for(conns)
         for conn, stamp, raw in reader.messages(connections=conns):
             try:
                 msg = _deserialize(store, raw, conn.msgtype)

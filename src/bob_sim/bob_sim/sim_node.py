@@ -290,14 +290,12 @@ class SimNode(Node):
             if msg.respawn:
                 # Recovery after a fall: Bob on the reference, and that state sent again.
                 self.pub_events.publish(event_msg(self.sim.respawn(msg.skill), self.sim.time, SOURCE))
-                self._state_serial += 1
-                self.publish_state()
+                self._send_new_state()
             elif self.root_per_skill and held and not msg.hold_root:
                 # A trained skill takes over from a carried one: Bob on its reference, and
                 # that state sent again (same step), which the policy node answers.
                 self.sim.place_on_reference()
-                self._state_serial += 1
-                self.publish_state()
+                self._send_new_state()
         except (ValueError, ClipError) as exc:
             self._reject(f"reference {msg.clip!r} for skill {msg.skill!r}: {exc}")
             return
@@ -411,6 +409,12 @@ class SimNode(Node):
         self.pub_tf.publish(TFMessage(transforms=tfs))
         self.publish_markers()
         self.publish_state(s)
+
+    def _send_new_state(self) -> None:
+        """Bob was put somewhere new within this step: that state, as a new one (a
+        command after a reference must wait for one sent on it)."""
+        self._state_serial += 1
+        self.publish_state()
 
     def publish_state(self, s=None) -> None:
         s = s or self.sim.state()
