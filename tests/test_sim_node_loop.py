@@ -113,3 +113,17 @@ def test_lockstep_steps_on_a_command_after_a_reference_only_with_that_reference(
     msg.header.stamp = states[-1].header.stamp
     ref.publish(msg)
     assert ros.spin_until(lambda: states[-1].step == start + 1)
+
+
+def test_tf_reaches_a_viewer_that_joins_mid_run(ros, start_node):
+    # RViz-only output is built only while someone listens: one that comes later gets it from then on.
+    from tf2_msgs.msg import TFMessage
+    start_node("bob_sim", "sim_node", "bob_sim", mode="realtime", reference_clip="deepmimic/walk", min_subscribers=0)
+    n = ros.node
+    states, tfs = [], []
+    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
+    assert ros.spin_until(lambda: len(states) > 10), "no states from the simulation node"
+    n.create_subscription(TFMessage, topics.TF.name, tfs.append, topics.qos(topics.TF))
+    assert ros.spin_until(lambda: len(tfs) > 3), "a late /tf subscriber got no transforms"
+    frames = {t.child_frame_id for t in tfs[-1].transforms}
+    assert "pelvis" in frames and any(f.startswith("reference/") for f in frames)

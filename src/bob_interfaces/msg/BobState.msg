@@ -11,9 +11,13 @@ string[] joint_names                           # actuated hinge joints, in Bob's
 float64[] joint_positions                      # rad
 float64[] joint_velocities                     # rad/s
 string[] body_names                            # Bob's rigid bodies (pelvis first)
-geometry_msgs/Pose[] body_poses                # body frame poses, world frame
-geometry_msgs/Vector3[] body_linear_velocities   # body origin velocity, m/s
-geometry_msgs/Vector3[] body_angular_velocities  # rad/s
+# Per-body arrays are flat, in body_names order: a float64[] travels as one block,
+# where a Pose[] is a message object per body (at 30 Hz, the Pose[] form cost each
+# subscriber 1-2 ms a state to take in Python).
+float64[] body_positions                       # 3 per body (x, y, z): body frame origin, m
+float64[] body_orientations                    # 4 per body (x, y, z, w, geometry_msgs/Quaternion's order): body frame
+float64[] body_linear_velocities               # 3 per body: body origin velocity, m/s
+float64[] body_angular_velocities              # 3 per body: rad/s
 bool[] body_ground_contact                     # per body: touching the floor now
 geometry_msgs/Point com                        # whole-body centre of mass, m
 geometry_msgs/Vector3 com_velocity             # m/s

@@ -23,6 +23,9 @@ class LoadedPolicy:
                                  tuple(net.get("critic_hidden", (512, 256))))
         load_into(self.model, self.folder)
         self.model.eval()
+        # One pass now: torch's first call on a network costs several ms (allocation,
+        # kernel choice), which would land on the step a skill first runs.
+        self.act(np.zeros(num_obs, dtype=np.float32))
 
     @property
     def clip(self) -> str:

@@ -24,16 +24,16 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+from bob_description.ros_node import run_node
 
 from bob_description.ros_tf import stamp, stamp_to_sec, vector
 from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, SkillSelect, TaskEvent, TaskGoal
 from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim import topics
-from bob_sim.ros_convert import event_msg
+from bob_sim.ros_convert import body_rows, event_msg
 from bob_sim.timing import summary
 
 from .controllers import ClipTracking, LearnedImitation, Observation
@@ -123,6 +123,7 @@ class PolicyNode(Node):
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
         self.cpu_times: list[float] = []
+        self.answered: list[int] = []          # the step each latency is for
         self.parse_times: list[float] = []     # BobState -> SkillState
         self.act_times: list[float] = []       # the skill manager and the skill's controller
         self.last_time = 0.0
@@ -240,6 +241,7 @@ class PolicyNode(Node):
         cmd.header.stamp = msg.header.stamp
         self.pub.publish(cmd)
         self.latencies.append(time.perf_counter() - start)
+        self.answered.append(msg.step)
         # The node's own work, without the time it waited for a core (other processes).
         self.cpu_times.append(time.thread_time() - cpu)
 
@@ -259,6 +261,11 @@ class PolicyNode(Node):
         return {"controller": self.controller.name, "commands": len(self.latencies),
                 "latency_ms": summary(np.array(self.latencies) * 1e3),
                 "cpu_ms": summary(np.array(self.cpu_times) * 1e3),
+                # What p99 is made of: the slowest steps, with their own CPU time (a
+                # step far above its CPU time waited for a core).
+                "slowest": [{"step": self.answered[i], "ms": round(self.latencies[i] * 1e3, 2),
+                             "cpu_ms": round(self.cpu_times[i] * 1e3, 2)}
+                            for i in np.argsort(self.latencies)[::-1][:12]],
                 "parse_ms": summary(np.array(self.parse_times) * 1e3),
                 "act_ms": summary(np.array(self.act_times) * 1e3)}
 
@@ -274,39 +281,32 @@ def observation(msg: BobState) -> Observation:
                        root_pos=_xyz(msg.root_pose.position), root_quat=np.array([q.w, q.x, q.y, q.z]),
                        joint_pos=np.asarray(msg.joint_positions), joint_vel=np.asarray(msg.joint_velocities),
                        root_lin_vel=_xyz(msg.root_twist.linear), root_ang_vel=_xyz(msg.root_twist.angular),
-                       body_pos=np.array([_xyz(p.position) for p in msg.body_poses]))
+                       body_pos=body_rows(msg.body_positions, 3))
 
 
-def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = PolicyNode()
-    except Exception as exc:
-        print(f"bob_policy: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
+def _freeze(node) -> None:
     # Everything loaded so far lives to the end: out of the collector's way, so a full
     # collection (torch brings a few hundred thousand objects) does not stall a step.
     gc.collect()
     gc.freeze()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
-    finally:
-        if node.latencies:
-            stats = node.statistics()
-            lat = stats["latency_ms"]
-            # print, not the logger: after Ctrl-C the ROS context (and /rosout) is gone.
-            print(f"[bob_policy] {stats['commands']} commands, latency p50 {lat['p50']:.2f} ms "
-                  f"p99 {lat['p99']:.2f} ms", file=sys.stderr)
-            out = node.get_parameter("stats_file").value
-            if out:
-                Path(out).parent.mkdir(parents=True, exist_ok=True)
-                Path(out).write_text(json.dumps(stats, indent=2) + "\n")
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+
+def _report(node: PolicyNode) -> None:
+    if not node.latencies:
+        return
+    stats = node.statistics()
+    lat = stats["latency_ms"]
+    # print, not the logger: after Ctrl-C the ROS context (and /rosout) is gone.
+    print(f"[bob_policy] {stats['commands']} commands, latency p50 {lat['p50']:.2f} ms "
+          f"p99 {lat['p99']:.2f} ms", file=sys.stderr)
+    out = node.get_parameter("stats_file").value
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(json.dumps(stats, indent=2) + "\n")
+
+
+def main(args=None) -> int:
+    return run_node(PolicyNode, "bob_policy", args, on_exit=_report, after_start=_freeze)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from bob_description.results import write_results
+from bob_description.ros_node import make_executor
 
 from .simulator import BobSimulator
 
@@ -71,35 +72,48 @@ def bench_core(seconds: float) -> dict:
 
 
 class StateWatcher:
-    """An rclpy node in this process that notes when each /bob/state (and, if asked,
-    each /bob/command) arrives, spun on a thread while an app runs."""
+    """An rclpy node in this process that notes when each simulated step's /clock
+    arrives and, if asked, each /bob/state and /bob/command, spun on a thread while
+    an app runs. Throughput comes from /clock (one small message a step): a third
+    subscriber taking every full state costs the 2-core machine about as much as the
+    policy node does, and would slow the loop it measures."""
 
-    def __init__(self, commands: bool = False):
+    def __init__(self, states: bool = False, commands: bool = False):
         import rclpy
         from bob_interfaces.msg import BobState, JointCommand
+        from rosgraph_msgs.msg import Clock
 
         from . import topics
 
+        self.clock: list[tuple[float, float]] = []            # (wall s, simulated s)
         self.states: list[tuple[int, float, float]] = []     # (step, wall s, simulated s)
         self.commands: list[tuple[int, float]] = []           # (step, wall s)
         rclpy.init()
         self.node = rclpy.create_node("bob_bench")
         self.node.create_subscription(
-            BobState, topics.STATE.name,
-            lambda m: self.states.append((m.step, time.perf_counter(),
-                                          m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
-            topics.qos(topics.STATE))
+            Clock, topics.CLOCK.name,
+            lambda m: self.clock.append((time.perf_counter(), m.clock.sec + m.clock.nanosec * 1e-9)),
+            topics.qos(topics.CLOCK))
+        if states:
+            self.node.create_subscription(
+                BobState, topics.STATE.name,
+                lambda m: self.states.append((m.step, time.perf_counter(),
+                                              m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
+                topics.qos(topics.STATE))
         if commands:
             self.node.create_subscription(JointCommand, topics.COMMAND.name,
                                           lambda m: self.commands.append((m.step, time.perf_counter())),
                                           topics.qos(topics.COMMAND))
+        # The nodes' own executor: rclpy's Python one costs a 2-core machine more than
+        # the messages themselves.
+        self.executor = make_executor()
+        self.executor.add_node(self.node)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
 
     def _spin(self) -> None:
-        import rclpy
         while not self._stop.is_set():
-            rclpy.spin_once(self.node, timeout_sec=0.05)
+            self.executor.spin_once(timeout_sec=0.05)
 
     def __enter__(self) -> "StateWatcher":
         self._thread.start()
@@ -109,18 +123,20 @@ class StateWatcher:
         import rclpy
         self._stop.set()
         self._thread.join()
+        self.executor.remove_node(self.node)
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown()
 
-    def lockstep_rate(self, warmup_steps: int = 30) -> dict:
+    def lockstep_rate(self, warmup_s: float = 1.0) -> dict:
         """Steps per wall second and simulated seconds per wall second after a warm-up."""
-        warm = [a for a in self.states if a[0] >= warmup_steps]
+        warm = [c for c in self.clock if c[1] >= warmup_s]
         if len(warm) < 30:
-            raise RuntimeError(f"too few states after the warm-up ({len(warm)} of {len(self.states)})")
-        wall = warm[-1][1] - warm[0][1]
+            raise RuntimeError(f"too few steps after the warm-up ({len(warm)} of {len(self.clock)})")
+        wall = warm[-1][0] - warm[0][0]
         return {"node_lockstep_steps_per_s": (len(warm) - 1) / wall,
-                "node_lockstep_realtime_factor": (warm[-1][2] - warm[0][2]) / wall,
-                "node_states_received": len(self.states)}
+                "node_lockstep_realtime_factor": (warm[-1][1] - warm[0][1]) / wall,
+                "node_steps_seen": len(self.clock)}
 
 
 def bench_node(sim_seconds: float) -> dict:
@@ -129,7 +145,7 @@ def bench_node(sim_seconds: float) -> dict:
     with StateWatcher() as watch, open(os.devnull, "w") as quiet:
         status = run_app("playback", {"duration": str(sim_seconds), "mode": "lockstep"}, log=quiet)
     if status != 0:
-        raise RuntimeError(f"node benchmark failed (exit {status}, {len(watch.states)} states)")
+        raise RuntimeError(f"node benchmark failed (exit {status}, {len(watch.clock)} steps)")
     return watch.lockstep_rate()
 
 

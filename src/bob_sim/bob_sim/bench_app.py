@@ -39,7 +39,8 @@ TARGET_LOCKSTEP_FACTOR = 5.0
 
 
 def _run(mode: str, seconds: float, policy_set: str, script: str, stats: Path, commands: bool) -> StateWatcher:
-    with StateWatcher(commands=commands) as watch, open(os.devnull, "w") as quiet:
+    # Real time needs each state's arrival (the loop latency); lock-step only the steps.
+    with StateWatcher(states=commands, commands=commands) as watch, open(os.devnull, "w") as quiet:
         status = run_app("strike", {"mode": mode, "duration": str(seconds), "policy_set": policy_set,
                                     "script": script, "stats": str(stats)}, log=quiet)
     if status != 0:

@@ -11,6 +11,7 @@ and travels as bob_interfaces/ReferenceMotion.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -34,12 +35,22 @@ class Placement:
         return self.clip_time + (t - self.start)
 
     # -- clip frame -> world ------------------------------------------------------
+    # The turn as a matrix and a quaternion, made once: a carried root is placed at
+    # every physics step, and building them per call was most of that cost.
+    @cached_property
+    def _rot_t(self) -> np.ndarray:
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])     # R transposed: v @ R.T
+
+    @cached_property
+    def _yaw_q(self) -> np.ndarray:
+        return yaw_quat(np.asarray(self.yaw, dtype=float))
+
     def _q(self, shape=()) -> np.ndarray:
-        return np.broadcast_to(yaw_quat(np.asarray(self.yaw, dtype=float)), shape + (4,))
+        return np.broadcast_to(self._yaw_q, shape + (4,))
 
     def vector_to_world(self, v: np.ndarray) -> np.ndarray:
-        v = np.asarray(v, dtype=float)
-        return quat_rotate(self._q(v.shape[:-1]), v)
+        return np.asarray(v, dtype=float) @ self._rot_t
 
     def point_to_world(self, p: np.ndarray) -> np.ndarray:
         return self.vector_to_world(p) + self.offset

@@ -1,7 +1,11 @@
 """The simulator core's state and events as ROS messages (geometry: bob_description.ros_tf)."""
 from __future__ import annotations
 
-from bob_description.ros_tf import point, pose, stamp, vector
+import array
+
+import numpy as np
+
+from bob_description.ros_tf import point, stamp
 from bob_interfaces.msg import BobState, TaskEvent
 
 from .simulator import SimState
@@ -15,8 +19,8 @@ def state_msg(s: SimState, joint_names, body_names) -> BobState:
 
 class StateMessages:
     """state_msg for a node that publishes a state every control step: one BobState
-    refilled in place (its 15 poses and 30 vectors cost more to create than to fill;
-    rclpy serializes at publish, so refilling after publishing is safe)."""
+    refilled in place (rclpy serializes at publish, so refilling after publishing is
+    safe)."""
 
     def __init__(self, joint_names, body_names):
         self.msg = state_msg_template(joint_names, body_names)
@@ -30,20 +34,32 @@ class StateMessages:
         o.w, o.x, o.y, o.z = (float(v) for v in s.root_quat)
         _set(msg.root_twist.linear, s.root_lin_vel)
         _set(msg.root_twist.angular, s.root_ang_vel)
-        msg.joint_positions = s.joint_pos.tolist()
-        msg.joint_velocities = s.joint_vel.tolist()
-        for p, pos, quat in zip(msg.body_poses, s.body_pos.tolist(), s.body_quat.tolist()):
-            p.position.x, p.position.y, p.position.z = pos
-            p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = quat
-        for v, lin in zip(msg.body_linear_velocities, s.body_lin_vel.tolist()):
-            v.x, v.y, v.z = lin
-        for v, ang in zip(msg.body_angular_velocities, s.body_ang_vel.tolist()):
-            v.x, v.y, v.z = ang
+        msg.joint_positions = floats(s.joint_pos)
+        msg.joint_velocities = floats(s.joint_vel)
+        msg.body_positions = floats(s.body_pos)
+        msg.body_orientations = floats(s.body_quat[:, [1, 2, 3, 0]])     # w, x, y, z -> x, y, z, w
+        msg.body_linear_velocities = floats(s.body_lin_vel)
+        msg.body_angular_velocities = floats(s.body_ang_vel)
         msg.body_ground_contact = [bool(c) for c in s.body_contact]
         _set(msg.com, s.com)
         _set(msg.com_velocity, s.com_vel)
         msg.fallen = bool(s.fallen)
         return msg
+
+
+def floats(a) -> array.array:
+    """A float64[] field's value from a numpy array, flattened: array.array('d') is
+    what rosidl stores and takes without checking element by element."""
+    return array.array("d", np.ascontiguousarray(a, dtype=np.float64).tobytes())
+
+
+def body_rows(field, width: int) -> np.ndarray:
+    """A flat per-body float64[] field of BobState (from a message or a bag) as an
+    (n_bodies, width) array."""
+    a = np.asarray(field, dtype=np.float64)
+    if a.size % width:
+        raise ValueError(f"a per-body BobState array of {a.size} values is not {width} per body")
+    return a.reshape(-1, width)
 
 
 def _set(v, xyz) -> None:
@@ -55,10 +71,6 @@ def state_msg_template(joint_names, body_names) -> BobState:
     msg.header.frame_id = "world"
     msg.joint_names = list(joint_names)
     msg.body_names = list(body_names)
-    n = len(msg.body_names)
-    msg.body_poses = [pose((0, 0, 0), (1, 0, 0, 0)) for _ in range(n)]
-    msg.body_linear_velocities = [vector((0, 0, 0)) for _ in range(n)]
-    msg.body_angular_velocities = [vector((0, 0, 0)) for _ in range(n)]
     return msg
 
 

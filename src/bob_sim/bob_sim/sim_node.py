@@ -29,8 +29,6 @@ import time
 from typing import Optional
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -40,6 +38,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from bob_description.kinematics import UrdfKinematics
 from bob_description.model import default_urdf_path
+from bob_description.ros_node import run_node
 from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, StepDone, TaskEvent, TaskGoal
 from bob_interfaces.srv import ResetSim
 from bob_retarget.clip import ClipError, load_clip
@@ -394,20 +393,27 @@ class SimNode(Node):
         t = stamp(self.sim.time)
         self.pub_clock.publish(Clock(clock=t))
         s = self.sim.state()
-        js = JointState(name=self.joint_names, position=s.joint_pos.tolist(), velocity=s.joint_vel.tolist(),
-                        effort=self.sim.data.actuator_force[self.sim.layout.actuator_idx].tolist())
-        js.header.stamp = t
-        self.pub_joints.publish(js)
-        tfs = list(self.tf_bob.edges(s.root_pos, s.root_quat, s.joint_pos, t))
-        ref = self.sim.reference_pose() if self.publish_reference else None
-        if ref is not None:
-            tfs += self.tf_reference.edges(ref.root_pos, ref.root_quat, ref.joint_pos, t)
+        # What only RViz and the recorder read is built only while one of them listens:
+        # Bob's and the ghost's 62 transforms cost a lock-step step more than its physics.
+        if _listened(self.pub_joints):
+            js = JointState(name=self.joint_names, position=s.joint_pos.tolist(), velocity=s.joint_vel.tolist(),
+                            effort=self.sim.data.actuator_force[self.sim.layout.actuator_idx].tolist())
+            js.header.stamp = t
+            self.pub_joints.publish(js)
+        want_tf, want_ref = _listened(self.pub_tf), _listened(self.pub_ref_joints)
+        ref = self.sim.reference_pose() if self.publish_reference and (want_tf or want_ref) else None
+        if want_tf:
+            tfs = list(self.tf_bob.edges(s.root_pos, s.root_quat, s.joint_pos, t))
+            if ref is not None:
+                tfs += self.tf_reference.edges(ref.root_pos, ref.root_quat, ref.joint_pos, t)
+            self.pub_tf.publish(TFMessage(transforms=tfs))
+        if ref is not None and want_ref:
             rjs = JointState(name=self.joint_names, position=ref.joint_pos.tolist(),
                              velocity=ref.joint_vel.tolist())
             rjs.header.stamp = t
             self.pub_ref_joints.publish(rjs)
-        self.pub_tf.publish(TFMessage(transforms=tfs))
-        self.publish_markers()
+        if _listened(self.pub_markers):
+            self.publish_markers()
         self.publish_state(s)
 
     def _send_new_state(self) -> None:
@@ -456,27 +462,12 @@ class SimNode(Node):
         self.pub_markers.publish(MarkerArray(markers=markers))
 
 
+def _listened(pub) -> bool:
+    return pub.get_subscription_count() > 0
+
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except Exception as exc:  # a bad parameter: say so and exit non-zero, as launch expects
-        print(f"bob_sim: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        # Give subscribers (the recorder) a moment to take the last messages.
-        end = time.monotonic() + 0.5
-        while rclpy.ok() and time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass     # Ctrl-C, or the launcher's SIGINT shut the context down under spin
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimNode, "bob_sim", args, until=lambda node: node.done)
 
 
 if __name__ == "__main__":

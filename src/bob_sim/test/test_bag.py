@@ -114,7 +114,8 @@ def _rcl_samples(rclmsgs):
     state.joint_positions = [0.5, -1.25]
     state.joint_velocities = [0.0, 2.0]
     state.body_names = ["pelvis"]
-    state.body_poses = [geom.Pose()]
+    state.body_positions = [0.1, 0.2, 0.93]
+    state.body_orientations = [0.0, 0.0, 0.0, 1.0]
     state.body_ground_contact = [False]
     state.com.x = -0.5
 
@@ -161,7 +162,7 @@ def test_rclpy_raw_bytes_roundtrip(tmp_path, rclmsgs, storage):
     assert state.root_pose.position.z == 0.93 and state.com.x == -0.5
     assert state.joint_names == ["hip", "knee"]
     assert list(state.joint_positions) == [0.5, -1.25]
-    assert list(state.body_ground_contact) == [False] and len(state.body_poses) == 1
+    assert list(state.body_ground_contact) == [False] and list(state.body_positions) == [0.1, 0.2, 0.93]
     tf = got["/tf"][2]
     assert tf.transforms[0].child_frame_id == "pelvis" and tf.transforms[0].transform.translation.y == 1.5
     assert got["/robot_description"][2].data == "<robot name='bob'/>"
