@@ -27,7 +27,6 @@ import numpy as np
 from rclpy.node import Node
 
 from bob_description.ros_node import run_node
-
 from bob_description.ros_tf import stamp, stamp_to_sec, vector
 from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, SkillSelect, TaskEvent, TaskGoal
 from bob_retarget.clip import ClipError, load_clip
