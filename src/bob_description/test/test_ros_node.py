@@ -30,3 +30,13 @@ def test_single_can_be_chosen_and_a_typo_is_refused(monkeypatch, context):
     monkeypatch.setenv("BOB_EXECUTOR", "event")
     with pytest.raises(ValueError, match="BOB_EXECUTOR='event'"):
         make_executor(context=context)
+
+
+def test_events_asked_for_where_rclpy_has_none_is_an_error_not_a_quiet_fallback(monkeypatch, context):
+    import sys
+    monkeypatch.setitem(sys.modules, "rclpy.experimental", None)      # an rclpy before Kilted
+    monkeypatch.setenv("BOB_EXECUTOR", "events")
+    with pytest.raises(ValueError, match="no EventsExecutor"):
+        make_executor(context=context)
+    monkeypatch.delenv("BOB_EXECUTOR")
+    assert isinstance(make_executor(context=context), SingleThreadedExecutor)

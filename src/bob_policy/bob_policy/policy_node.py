@@ -122,7 +122,7 @@ class PolicyNode(Node):
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
         self.cpu_times: list[float] = []
-        self.answered: list[int] = []          # the step each latency is for
+        self.latency_steps: list[int] = []     # the step each latency is for
         self.parse_times: list[float] = []     # BobState -> SkillState
         self.act_times: list[float] = []       # the skill manager and the skill's controller
         self.last_time = 0.0
@@ -240,7 +240,7 @@ class PolicyNode(Node):
         cmd.header.stamp = msg.header.stamp
         self.pub.publish(cmd)
         self.latencies.append(time.perf_counter() - start)
-        self.answered.append(msg.step)
+        self.latency_steps.append(msg.step)
         # The node's own work, without the time it waited for a core (other processes).
         self.cpu_times.append(time.thread_time() - cpu)
 
@@ -262,7 +262,7 @@ class PolicyNode(Node):
                 "cpu_ms": summary(np.array(self.cpu_times) * 1e3),
                 # What p99 is made of: the slowest steps, with their own CPU time (a
                 # step far above its CPU time waited for a core).
-                "slowest": [{"step": self.answered[i], "ms": round(self.latencies[i] * 1e3, 2),
+                "slowest": [{"step": self.latency_steps[i], "ms": round(self.latencies[i] * 1e3, 2),
                              "cpu_ms": round(self.cpu_times[i] * 1e3, 2)}
                             for i in np.argsort(self.latencies)[::-1][:12]],
                 "parse_ms": summary(np.array(self.parse_times) * 1e3),

@@ -12,6 +12,7 @@ import signal
 import sys
 import time
 
+import rclpy
 from rclpy.node import Node
 
 from bob_description.ros_node import run_node
@@ -52,7 +53,9 @@ class RecorderNode(Node):
 
 
 def _interrupt(*_) -> None:
-    raise KeyboardInterrupt
+    # As Ctrl-C does: shut ROS down, so the spin ends between callbacks. (Raising
+    # KeyboardInterrupt here landed inside a callback, cutting its write short.)
+    rclpy.try_shutdown()
 
 
 def _make() -> RecorderNode:

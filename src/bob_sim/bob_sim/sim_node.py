@@ -8,6 +8,8 @@ prefix `reference/` and /reference/joint_states. Takes PD targets on
 follow on /bob/reference (the policy node's skill: clip, clip time and where it
 lies in the world; root mode `reference` carries Bob's root along it; one with
 `respawn` puts Bob on it: recovery after a fall, reported as a RESPAWN event).
+/joint_states, /tf, /reference/joint_states and /markers (for RViz and the
+recorder) are built only while something subscribes to them.
 
 Modes:
 - lockstep: one control step per command whose `step` matches the state it
@@ -256,7 +258,8 @@ class SimNode(Node):
         kind = GoalType(goal.type).name.lower()
         self.pub_events.publish(event_msg(Event(EventType.GOAL_SET, kind, goal.id, tuple(goal.position)),
                                           self.sim.time, SOURCE))
-        self.publish_markers()
+        if _listened(self.pub_markers):
+            self.publish_markers()
 
     def on_reference(self, msg: ReferenceMotion) -> None:
         if msg.episode != self.sim.episode or msg.step > self.sim.step_count:
