@@ -74,9 +74,9 @@ def bench_core(seconds: float) -> dict:
 class StateWatcher:
     """An rclpy node in this process that notes when each simulated step's /clock
     arrives and, if asked, each /bob/state and /bob/command, spun on a thread while
-    an app runs. Throughput comes from /clock (one small message a step): a third
-    subscriber taking every full state costs the 2-core machine about as much as the
-    policy node does, and would slow the loop it measures."""
+    an app runs. Throughput comes from /clock (one small message a step): on a
+    2-core machine a watcher that takes every full state adds its own cost to the
+    loop it measures."""
 
     def __init__(self, states: bool = False, commands: bool = False):
         import rclpy
@@ -104,8 +104,7 @@ class StateWatcher:
             self.node.create_subscription(JointCommand, topics.COMMAND.name,
                                           lambda m: self.commands.append((m.step, time.perf_counter())),
                                           topics.qos(topics.COMMAND))
-        # The nodes' own executor: rclpy's Python one costs a 2-core machine more than
-        # the messages themselves.
+        # The nodes' own executor (bob_description.ros_node), for the same reason.
         self.executor = make_executor()
         self.executor.add_node(self.node)
         self._stop = threading.Event()

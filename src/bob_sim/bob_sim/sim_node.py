@@ -50,7 +50,7 @@ from . import topics
 from bob_description.ros_tf import TfTree, point, quaternion, stamp, stamp_to_sec
 
 from .placement import Placement
-from .ros_convert import StateMessages, event_msg
+from .ros_convert import StateMessages, event_msg, floats
 from .simulator import BobSimulator, CommandError
 from .tasks import Event, EventType, Goal, GoalError, GoalType
 from .world import WorldConfig
@@ -399,8 +399,8 @@ class SimNode(Node):
         # What only RViz and the recorder read is built only while one of them listens:
         # Bob's and the ghost's 62 transforms cost a lock-step step more than its physics.
         if _listened(self.pub_joints):
-            js = JointState(name=self.joint_names, position=s.joint_pos.tolist(), velocity=s.joint_vel.tolist(),
-                            effort=self.sim.data.actuator_force[self.sim.layout.actuator_idx].tolist())
+            js = JointState(name=self.joint_names, position=floats(s.joint_pos), velocity=floats(s.joint_vel),
+                            effort=floats(self.sim.data.actuator_force[self.sim.layout.actuator_idx]))
             js.header.stamp = t
             self.pub_joints.publish(js)
         want_tf, want_ref = _listened(self.pub_tf), _listened(self.pub_ref_joints)
@@ -411,8 +411,7 @@ class SimNode(Node):
                 tfs += self.tf_reference.edges(ref.root_pos, ref.root_quat, ref.joint_pos, t)
             self.pub_tf.publish(TFMessage(transforms=tfs))
         if ref is not None and want_ref:
-            rjs = JointState(name=self.joint_names, position=ref.joint_pos.tolist(),
-                             velocity=ref.joint_vel.tolist())
+            rjs = JointState(name=self.joint_names, position=floats(ref.joint_pos), velocity=floats(ref.joint_vel))
             rjs.header.stamp = t
             self.pub_ref_joints.publish(rjs)
         if _listened(self.pub_markers):
