@@ -10,7 +10,9 @@ How the source's episodes start matters as much. A looping skill (the walk) runs
 long enough in the app to forget how it began, so its episodes start on its own
 reference states. A one-shot skill (the punch) always begins with a switch, so
 its episodes all start as its own transition starts say, from its sources'
-recorded states in turn (one level deep: those are started on their reference).
+recorded states in turn (one level deep: those are started on their reference);
+so does a looping skill the app leaves soon after it began (the source's
+`switched_in`: the kick, one cycle after the walk handed over).
 Started on its own reference instead, the punch's states on its leave frames
 (50-53) were narrower than the app's (pelvis height, sideways speed), and a walk
 trained on them fell after 5 of 96 of them but after 7 of 29 of the app's
@@ -42,7 +44,8 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
         raise ValueError(f"not a policy source: {source}")
     folder = resolve_policy(source.policy)
     meta = read_meta(folder)
-    switched_in = depth > 0 and not meta["clip"]["loop"] and meta["config"]["env"].get("transitions")
+    begins_with_switch = source.switched_in if source.switched_in is not None else not meta["clip"]["loop"]
+    switched_in = depth > 0 and begins_with_switch and meta["config"]["env"].get("transitions")
     overrides = dict(num_envs=episodes, seed=seed, episode_start_s=source.seconds, episode_end_s=source.seconds)
     if switched_in:
         cfg = policy_env_config(meta, keep_transitions=True, **overrides)

@@ -54,8 +54,11 @@ def clip_from_meta(folder: Path) -> str:
 
 def policy_env_config(meta: dict, keep_transitions: bool = False, **overrides):
     """The env a policy trained in (clip, task, action scale), without what only
-    training uses (its reward weights; its transition starts, unless kept), with `overrides`."""
+    training uses (its reward weights; its transition starts, unless kept; its target
+    curriculum: a policy is judged on the stated targets), with `overrides`."""
     from bob_sim.envs.imitation import ImitationConfig
     drop = ("reward",) if keep_transitions else ("reward", "transitions")
     env = {k: v for k, v in meta["config"]["env"].items() if k not in drop}
+    if env.get("strike"):
+        env["strike"] = {k: v for k, v in env["strike"].items() if k != "curriculum"}
     return ImitationConfig.from_dict({**env, **overrides})

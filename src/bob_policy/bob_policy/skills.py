@@ -159,6 +159,14 @@ def policy_sets_dir() -> Path:
 
 def load_policy_set(name_or_path: str) -> PolicySet:
     """A policy set by name (config/policy_sets/<name>.yaml) or YAML path."""
+    path, data = _policy_set_data(name_or_path, ())
+    return PolicySet.from_dict(data, str(path))
+
+
+def _policy_set_data(name_or_path: str, seen: tuple[str, ...]) -> tuple[Path, dict]:
+    """A policy set file's mapping, with `extends: OTHER` resolved: OTHER's settings,
+    this file's on top (a skill named in both takes this file's keys over OTHER's, a
+    new one is added), so a variant states only what differs."""
     path = Path(name_or_path)
     if not path.is_file():
         path = policy_sets_dir() / f"{name_or_path}.yaml"
@@ -169,7 +177,23 @@ def load_policy_set(name_or_path: str) -> PolicySet:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise PolicySetError(f"{path}: not YAML ({exc})") from None
-    return PolicySet.from_dict(data, str(path))
+    if not isinstance(data, dict) or "extends" not in data:
+        return path, data
+    data = dict(data)
+    base_name = str(data.pop("extends"))
+    if base_name in seen:
+        raise PolicySetError(f"{path}: extends {base_name!r}, which extends it again")
+    _, base = _policy_set_data(base_name, seen + (base_name,))
+    if not isinstance(base, dict):
+        raise PolicySetError(f"{path}: extends {base_name!r}, which is not a mapping")
+    skills = [dict(s) for s in base.get("skills") or []]
+    for s in data.pop("skills", None) or []:
+        same = [b for b in skills if isinstance(s, dict) and b.get("name") == s.get("name")]
+        if same:
+            same[0].update(s)
+        else:
+            skills.append(s)
+    return path, {**base, **data, "skills": skills}
 
 
 # -- which candidate drives a skill --------------------------------------------------

@@ -136,6 +136,9 @@ class Trainer:
         self.ppo.learning_rate = float(t.get("learning_rate", self.ppo.learning_rate))
         self.ppo.apply_learning_rates()
         self.env.samples = self.samples
+        if self.env.strike is not None and self.cfg.env.strike.curriculum is not None:
+            # A run that had no curriculum (e.g. a shipped policy) starts the curriculum at 0.
+            self.env.strike.level = float(t.get("curriculum_level", 0.0))
         self.history = t.get("history", [])
         print(f"[train] resumed {folder}: {self.samples / 1e6:.2f} M samples, {self.wall / 60:.1f} min", flush=True)
 
@@ -143,11 +146,16 @@ class Trainer:
         meta = policy_metadata(self.cfg, self.env)
         meta["training"] = {"samples": self.samples, "iterations": self.iterations, "wall_s": round(self.wall, 1),
                             "seed": self.cfg.run.seed, "command": command, "learning_rate": self.ppo.learning_rate,
-                            "init": self.init,
+                            "init": self.init, "curriculum_level": self._level(),
                             "machine": f"{torch.get_num_threads()} torch threads, {self.env.world.nthread} physics threads",
                             "history": self.history[-200:]}
         meta["metrics"] = {"training": self.history[-1] if self.history else {}}
         return save_checkpoint(self.out / "latest", self.model, meta, self.ppo.optimizer)
+
+    def _level(self) -> Optional[float]:
+        """The strike curriculum's level (None: no curriculum)."""
+        strike = self.env.strike
+        return strike.level if strike is not None and strike.cfg.curriculum is not None else None
 
     def train(self, command: str) -> Path:
         cfg, env, model = self.cfg, self.env, self.model
@@ -200,6 +208,7 @@ class Trainer:
                    "max_episode_s": round(env.max_episode_steps() * env.world.control_dt, 2),
                    "nan_resets": env.nan_resets,
                    "hit_rate": round(hits / (hits + misses), 3) if env.strike is not None and hits + misses else None,
+                   "curriculum_level": self._level(),
                    "collect_s": round(collect, 2), **{k: round(v, 4) for k, v in stats.items()}}
             self.history.append(row)
             for k, v in row.items():
@@ -215,7 +224,9 @@ class Trainer:
                       f"track {row['tracking_error_cm']:5.2f} cm  falls {falls:4d}  "
                       f"ep {row['episode_len_s'] or 0:5.2f}/{row['max_episode_s']:5.2f} s  "
                       f"lr {stats['learning_rate']:.1e}  std {stats['action_std']:.3f}"
-                      + (f"  hits {row['hit_rate']:.2f}" if row["hit_rate"] is not None else ""), flush=True)
+                      + (f"  hits {row['hit_rate']:.2f}" if row["hit_rate"] is not None else "")
+                      + (f"  level {row['curriculum_level']:.1f}" if row["curriculum_level"] is not None else ""),
+                      flush=True)
             if self.iterations % cfg.run.checkpoint_every == 0:
                 self.save(command)
         path = self.save(command)

@@ -54,6 +54,23 @@ def test_a_bad_policy_set_says_why(change, message):
         PolicySet.from_dict({**STAND_INS, **change})
 
 
+def test_a_policy_set_that_extends_another_states_only_what_differs(tmp_path):
+    base, variant = load_policy_set("strike"), load_policy_set("strike_trained")
+    assert variant.name == "strike_trained" and variant.skill("spinkick").use[0] == "spinkick_strike"
+    assert variant.skill("spinkick").leave_frames == base.skill("spinkick").leave_frames == (0, 8)
+    assert [s for s in variant.skills if s.name != "spinkick"] == [s for s in base.skills if s.name != "spinkick"]
+    assert (variant.initial, variant.switch, variant.recover_after_fall) == (base.initial, base.switch,
+                                                                            base.recover_after_fall)
+    # A new skill is added after the base's; a loop of extends is refused.
+    (tmp_path / "plus.yaml").write_text(yaml.safe_dump({
+        "extends": "strike", "name": "plus", "skills": [{"name": "step", "use": ["clip_tracking:deepmimic/walk"]}]}))
+    assert load_policy_set(str(tmp_path / "plus.yaml")).names == base.names + ["step"]
+    (tmp_path / "a.yaml").write_text(yaml.safe_dump({"extends": str(tmp_path / "b.yaml"), "name": "a"}))
+    (tmp_path / "b.yaml").write_text(yaml.safe_dump({"extends": str(tmp_path / "a.yaml"), "name": "b"}))
+    with pytest.raises(PolicySetError, match="extends .* again"):
+        load_policy_set(str(tmp_path / "a.yaml"))
+
+
 def test_a_missing_policy_falls_back_to_its_stand_in():
     r = resolve_skill(SkillSpec("walk", ("no_such_walk_policy", "clip_tracking:deepmimic/walk")))
     assert r.kind == "clip_tracking" and r.stand_in and r.clip == "deepmimic/walk"

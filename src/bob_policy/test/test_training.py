@@ -198,9 +198,10 @@ def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_
     assert read_meta(tmp_path / "run" / "latest")["training"]["samples"] == 32
 
 
-def test_a_one_shot_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatch):
+def test_a_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatch):
     """The punch always begins with a switch in the app: its recording episodes all
-    start as its own transition starts (from the walk)."""
+    start as its own transition starts (from the walk); a looping source does where
+    it says so (`switched_in`)."""
     import bob_policy.handover as handover
     from bob_policy.checkpoint import save_checkpoint
     from bob_policy.training import policy_metadata
@@ -229,6 +230,23 @@ def test_a_one_shot_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatc
     handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0),
                                     episodes=4, depth=0)
     assert seen[1].transitions is None       # one level deep only
+    # A source can say how the app starts it: this one-shot policy as if it ran long.
+    handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0,
+                                                     switched_in=False), episodes=4)
+    assert seen[2].transitions is None
+    # ... and a looping one as the app leaves it, one cycle after a switch to it.
+    config.write_text(yaml.safe_dump({
+        "name": "tiny_kick", "env": {"clip": "deepmimic/spinkick", "num_envs": 2, "transitions": {
+            "sources": [{"clip": "deepmimic/walk"}], "fraction": 0.3}},
+        "ppo": {"actor_hidden": [16], "critic_hidden": [16]}, "run": {"seed": 3}}))
+    cfg = TrainConfig.load(config)
+    env = ImitationEnv(cfg.env)
+    kick = save_checkpoint(tmp_path / "kick", ActorCritic(env.num_obs, 28, (16,), (16,)), policy_metadata(cfg, env))
+    env.close()
+    for switched_in in (None, True):
+        handover.record_handover_states(TransitionSource(policy=str(kick), frames=(0, 8), seconds=1.6,
+                                                         switched_in=switched_in), episodes=4)
+    assert seen[-2].transitions is None and seen[-1].transitions.fraction == 1.0
 
 
 def test_a_one_group_optimizer_state_resumes_with_the_critic_on_a_rate_of_its_own(tmp_path):
@@ -262,3 +280,27 @@ def test_a_one_group_optimizer_state_resumes_with_the_critic_on_a_rate_of_its_ow
     other = PPO(ActorCritic(10, 4, (16, 16), (16,)), PPOConfig())
     with pytest.raises(CheckpointError, match="optimizer state"):
         load_optimizer(other.optimizer, folder)
+
+
+def test_a_target_curriculum_resumes_where_it_was_and_is_left_out_of_evaluation(tmp_path):
+    from bob_policy.policy import policy_env_config
+    config = tmp_path / "strike.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "tiny_strike", "env": {"clip": "deepmimic/spinkick", "num_envs": 4, "action_scale": 0.2,
+                                       "strike": {"distance": [0.45, 0.75], "bearing": 2.64,
+                                                  "curriculum": {"promote_at": 0.0, "window": 1, "step": 0.25}}},
+        "ppo": {"steps_per_env": 40, "epochs": 1, "num_minibatches": 1, "actor_hidden": [16], "critic_hidden": [16]},
+        "run": {"max_samples": 160, "seed": 3, "checkpoint_every": 1, "torch_threads": 1}}))
+    out = tmp_path / "run"
+    trainer = Trainer(TrainConfig.load(config), out)
+    assert trainer.env.strike.level == 0.0
+    trainer.train("test")
+    meta = read_meta(out / "latest")
+    level = meta["training"]["curriculum_level"]
+    assert 0.0 < level <= 1.0 and meta["metrics"]["training"]["curriculum_level"] == level
+    resumed = Trainer(TrainConfig.load(config), out, resume=True)
+    assert resumed.env.strike.level == level
+    resumed.env.close()
+    # Evaluation draws from the stated distribution, whatever level training reached.
+    env_cfg = policy_env_config(meta)
+    assert env_cfg.strike.curriculum is None and env_cfg.strike.distance == (0.45, 0.75)

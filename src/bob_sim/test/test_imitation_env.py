@@ -252,3 +252,46 @@ def test_transition_sources_are_a_clip_or_a_recorded_policy():
         env.close()
     with pytest.raises(ValueError, match="no states"):
         ImitationEnv(cfg, record_policy=lambda s: HandoverStates.from_track(env.ref, []))
+
+
+def test_a_target_curriculum_starts_on_the_clips_arc_and_widens_as_the_hit_rate_allows():
+    cfg = ImitationConfig.from_dict({"clip": "spinkick", "num_envs": 4, "seed": 3, "strike": {
+        "distance": [0.45, 0.75], "angle": 0.5, "bearing": 2.64,
+        "curriculum": {"distance": [0.65, 0.75], "angle": 0.1, "promote_at": 0.8, "window": 100, "step": 0.5}}})
+    env = ImitationEnv(cfg)
+    try:
+        st, ref = env.strike, env.ref
+        now, strike = np.full(4, 5), np.full(4, st.strike_frame)
+        anchor = ref.root_pos[st.strike_frame, :2]       # Bob on the clip, first cycle: no offset
+
+        def drawn():
+            out = []
+            for _ in range(50):
+                st._draw(np.arange(4), strike, now, ref.root_pos[now], ref.root_quat[now])
+                out.append(np.linalg.norm(st.target[:, :2] - anchor, axis=1))
+            return np.concatenate(out)
+
+        assert st.level == 0.0 and st.distribution() == ((0.65, 0.75), 0.1)
+        d = drawn()
+        assert d.min() >= 0.65 - 1e-9 and d.max() <= 0.75 + 1e-9
+        # Judged per window of resolved targets: 79 of 100 keeps the level, 85 of 100 moves it.
+        assert not st.score(50, 60) and not st.score(29, 40) and st.level == 0.0
+        assert st.score(85, 100) and st.level == 0.5
+        (lo, hi), angle = st.distribution()
+        assert lo == pytest.approx(0.55) and hi == pytest.approx(0.75) and angle == pytest.approx(0.3)
+        assert st.score(90, 100) and st.level == 1.0 and st.distribution() == ((0.45, 0.75), 0.5)
+        assert not st.score(100, 100) and st.level == 1.0          # the stated distribution is the last
+        d = drawn()
+        assert d.min() >= 0.45 - 1e-9 and d.max() <= 0.75 + 1e-9 and d.min() < 0.55
+        # The env scores what its steps resolve.
+        st.level, st.judged = 0.0, [0, 0]
+        hits = resolved = 0
+        for _ in range(90):
+            _, _, _, info = env.step(np.zeros((4, env.num_actions)))
+            hits += int(info["hit"].sum())
+            resolved += int(info["hit"].sum() + info["missed"].sum() + info["target_open"].sum())
+        assert resolved >= 4 and st.judged == [hits, resolved] and st.level == 0.0
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="env.strike.curriculum"):
+        ImitationConfig.from_dict({"clip": "spinkick", "strike": {"curriculum": {"speed": 1}}})

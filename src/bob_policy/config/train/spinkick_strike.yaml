@@ -29,6 +29,15 @@ env:
     weight_ramp_samples: 1.0e6   # the task's share grows slowly, so the imitation is not unlearned
     respawn_after_s: 0.6
     miss_after_s: 0.1
+    # Training's targets start on the clip's own arc (0.65-0.75 m, +-0.1 rad, where the
+    # kick already hits) and move a tenth of the way to the distribution above whenever
+    # 80 % of the last 1000 targets were hit. Evaluation uses the distribution above.
+    curriculum:
+      distance: [0.65, 0.75]
+      angle: 0.1
+      promote_at: 0.8
+      window: 1000
+      step: 0.1
   transitions:
     # In the app the kick starts from the walk, on the spinkick frame nearest Bob's pose:
     # from the walk policy's own states (bob_policy.handover). (The shipped 7.97 M samples

@@ -72,7 +72,7 @@ class ImitationConfig:
         d = dict(d)
         reward = from_mapping(RewardConfig, d.pop("reward", {}), "env.reward")
         strike = d.pop("strike", None)
-        strike = from_mapping(StrikeConfig, strike, "env.strike") if strike else None
+        strike = StrikeConfig.from_dict(strike) if strike else None
         transitions = d.pop("transitions", None)
         transitions = TransitionConfig.from_dict(transitions) if transitions else None
         return from_mapping(cls, d, "env", reward=reward, strike=strike, transitions=transitions)
@@ -161,6 +161,7 @@ class ImitationEnv:
             a = self.layout.root_qpos
             missed = self.strike.advance(self.frame, self.world.qpos[:, a:a + 3], self.world.qpos[:, a + 3:a + 7])
             open_ = done & self.strike.pending_missed(self.frame)
+            self.strike.score(int(hit.sum()), int(hit.sum() + missed.sum() + open_.sum()))
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan, "nan": nan,
                 "tracking_error": self.tracking_error(cur, ref), "hit": hit, "missed": missed, "target_open": open_}
         if nan.any():

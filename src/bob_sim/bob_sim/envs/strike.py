@@ -17,15 +17,36 @@ variant (`kind: reach`) is the same task without the speed rule: the limb has to
 get to the target, not through it. Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
 the hit, 1 after it, 0 once the target is missed (until it is replaced).
+
+Training may draw its targets from an easier distribution first
+(`TargetCurriculum`): a *level* from 0 (the curriculum's own ranges, e.g. the
+clip's own arc) to 1 (the stated distribution) that rises by a step whenever the
+hit rate over the last `window` resolved targets reaches `promote_at`. A policy
+fine-tuned on the full distribution from the start learns to kick its clip's arc
+and never to step back from a near target or turn onto an off-centre one; moving
+the targets off the arc a little at a time keeps most kicks rewarded while it
+learns to. Evaluation always draws from the stated distribution.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Optional
 
 import mujoco
 import numpy as np
 
+from ..config import from_mapping
 from .rotations import cross, heading, quat_rotate, rotate_yaw
+
+
+@dataclass
+class TargetCurriculum:
+    """Where training's targets start (level 0) and how they move to the stated ones."""
+    distance: tuple = (0.65, 0.75)        # m, level 0's distance range (lerped to StrikeConfig.distance)
+    angle: float = 0.1                    # rad, level 0's half-angle (lerped to StrikeConfig.angle)
+    promote_at: float = 0.8               # the hit rate over a window that moves the level up a step
+    window: int = 1000                    # resolved targets (hits and misses) per judgement
+    step: float = 0.1                     # level added per promotion (1 / step promotions to the stated)
 
 
 @dataclass
@@ -46,6 +67,14 @@ class StrikeConfig:
     respawn_after_s: float = 0.3          # a looping clip's next target appears this long after a strike
     miss_after_s: float = 0.1             # an unhit target pays nothing from this long after its strike
     forbidden: tuple = ("pelvis", "torso", "head")   # touching the target with these fails it (original rule)
+    curriculum: Optional[TargetCurriculum] = None    # training only: easier targets first
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "StrikeConfig":
+        d = dict(d)
+        cur = d.pop("curriculum", None)
+        cur = from_mapping(TargetCurriculum, cur, "env.strike.curriculum") if cur else None
+        return from_mapping(cls, d, "env.strike", curriculum=cur)
 
 
 def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -106,6 +135,35 @@ class StrikeTask:
         self.previous = {"closest": self.closest.copy(), "fastest_inside": self.fastest_inside.copy(),
                          "failed": self.failed.copy()}
         self.obs_size = 4
+        # Curriculum: the level new targets are drawn at, and the targets resolved
+        # (hits, all) since the level last moved.
+        self.level = 0.0 if cfg.curriculum else 1.0
+        self.judged = [0, 0]
+
+    def distribution(self) -> tuple[tuple[float, float], float]:
+        """(distance range, half-angle) that targets are drawn from at the current level."""
+        c, cur = self.cfg, self.cfg.curriculum
+        if cur is None or self.level >= 1.0:
+            return tuple(c.distance), c.angle
+        t = self.level
+        lo, hi = ((1 - t) * a + t * b for a, b in zip(cur.distance, c.distance))
+        return (lo, hi), (1 - t) * cur.angle + t * c.angle
+
+    def score(self, hits: int, resolved: int) -> bool:
+        """Count `resolved` targets, `hits` of them hit; True when this moved the level."""
+        cur = self.cfg.curriculum
+        if cur is None or self.level >= 1.0:
+            return False
+        self.judged[0] += hits
+        self.judged[1] += resolved
+        if self.judged[1] < cur.window:
+            return False
+        rate = self.judged[0] / self.judged[1]
+        self.judged = [0, 0]
+        if rate < cur.promote_at:
+            return False
+        self.level = min(1.0, round(self.level + cur.step, 6))
+        return True
 
     def weight(self, samples: float) -> float:
         c = self.cfg
@@ -161,8 +219,9 @@ class StrikeTask:
         turn = heading(root_quat) - heading(ref.root_quat[i])
         anchor = root_pos + rotate_yaw(turn, ref.root_pos[k] + ref.offset(strike) - ref_root)
         cycle_start = ref.root_quat[np.zeros_like(k)]
-        yaw = heading(cycle_start) + turn + c.bearing + self.rng.uniform(-c.angle, c.angle, size=idx.size)
-        dist = self.rng.uniform(*c.distance, size=idx.size)
+        distance, angle = self.distribution()
+        yaw = heading(cycle_start) + turn + c.bearing + self.rng.uniform(-angle, angle, size=idx.size)
+        dist = self.rng.uniform(*distance, size=idx.size)
         self.target[idx, 0] = anchor[:, 0] + dist * np.cos(yaw)
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
         self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)

@@ -38,6 +38,11 @@ class TransitionSource:
     policy: Optional[str] = None          # ... or from this policy's own (a shipped name or a checkpoint folder)
     frames: Optional[tuple] = None        # [first, end) of its reference frames to hand over from; default: all
     seconds: float = 4.0                  # a policy source: how long each recording episode runs
+    # A policy source: its recording episodes start as its own switches do (from its own
+    # transition sources) rather than on its reference. Default: for a one-shot clip,
+    # which always begins with a switch; give true for a looping skill the app leaves
+    # soon after switching to it (the kick: one cycle, then back to the walk).
+    switched_in: Optional[bool] = None
 
     def __post_init__(self):
         if (self.clip is None) == (self.policy is None):
