@@ -43,6 +43,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
     hits, misses = np.zeros(episodes, dtype=int), np.zeros(episodes, dtype=int)   # per target, see StrikeTask
     why = []        # per miss: (kind, m outside the sphere, m/s inside), StrikeTask.miss_kinds
+    judged = []     # per target: (its drawn distance, hit)
     images = []
     renderer = _renderer(env) if video or sheet else None
     for t in range(steps):
@@ -53,10 +54,13 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         count += alive
         newly = alive & (info["fell"] | info["nan"])
         if env.strike is not None:
+            st = env.strike
             hits += alive & info["hit"]
             # A target replaced unhit is a miss, and so is the one a fall leaves.
             replaced, left = alive & info["missed"], alive & newly & ~env.strike.hit & ~info["missed"]
             misses += replaced | left
+            judged += [(d, True) for d in st.drawn[alive & info["hit"]]]
+            judged += [(d, False) for d in np.concatenate([st.previous["drawn"][replaced], st.drawn[left]])]
             why += env.strike.miss_kinds(np.flatnonzero(replaced), previous=True)
             # A fall's target: missed already if its moment had come (or a torso touched it).
             came = left & env.strike.pending_missed(env.frame)
@@ -72,6 +76,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         pending = alive & env.strike.pending_missed(env.frame)   # its moment came, no hit yet
         misses += pending
         why += env.strike.miss_kinds(np.flatnonzero(pending))
+        judged += [(d, False) for d in env.strike.drawn[pending]]
     env.close()
     n_cycles = (steps * env.world.control_dt) / (env.ref.num_frames * env.world.control_dt)
     survived = int(np.sum(np.isnan(fell_at)))
@@ -90,7 +95,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
                             "targets": targets,
                             "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
                             "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed,
-                            "misses": _miss_summary(why)}
+                            "misses": _miss_summary(why), "by_distance": _by_distance(judged, c.distance)}
     if images:
         import imageio.v2 as imageio
         for path in (video, sheet):
@@ -116,6 +121,18 @@ def _miss_summary(why: list) -> dict:
     slow = [v for k, _, v in why if k == "slow"]
     out["wide_by_cm_median"] = round(float(np.median(wide)) * 100, 1) if wide else None
     out["slow_speed_m_s_median"] = round(float(np.median(slow)), 2) if slow else None
+    return out
+
+
+def _by_distance(judged: list, span, bins: int = 3) -> list[dict]:
+    """Hits per band of the targets' drawn distance (near to far): where a strike
+    policy still misses, and what a target curriculum has to move."""
+    edges = np.linspace(span[0], span[1], bins + 1)
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        inside = [hit for d, hit in judged if lo - 1e-9 <= d < hi or (hi == edges[-1] and d == hi)]
+        out.append({"distance_m": [round(float(lo), 3), round(float(hi), 3)], "targets": len(inside),
+                    "hits": int(sum(inside))})
     return out
 
 

@@ -162,6 +162,9 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     assert s["hit_rate"] == pytest.approx(s["hits"] / s["targets"])
     m = s["misses"]         # every miss has a reason
     assert m["wide"] + m["slow"] + m["touched"] + m["fell"] == s["targets"] - s["hits"]
+    bands = s["by_distance"]        # every target in one band of its drawn distance
+    assert [b["distance_m"] for b in bands] == [[0.45, 0.55], [0.55, 0.65], [0.65, 0.75]]
+    assert sum(b["targets"] for b in bands) == s["targets"] and sum(b["hits"] for b in bands) == s["hits"]
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
 
 

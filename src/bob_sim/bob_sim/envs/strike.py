@@ -132,8 +132,9 @@ class StrikeTask:
         # `previous` keeps the same for the target a world had before its latest draw.
         self.closest = np.full(num_envs, np.inf)
         self.fastest_inside = np.full(num_envs, -np.inf)
+        self.drawn = np.zeros(num_envs)       # each target's drawn distance (m), what the curriculum moves
         self.previous = {"closest": self.closest.copy(), "fastest_inside": self.fastest_inside.copy(),
-                         "failed": self.failed.copy()}
+                         "failed": self.failed.copy(), "drawn": self.drawn.copy()}
         self.obs_size = 4
         # Curriculum: the level new targets are drawn at, and the targets resolved
         # (hits, all) since the level last moved.
@@ -226,9 +227,10 @@ class StrikeTask:
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
         self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
         for name, now_ in (("closest", self.closest), ("fastest_inside", self.fastest_inside),
-                           ("failed", self.failed)):
+                           ("failed", self.failed), ("drawn", self.drawn)):
             self.previous[name][idx] = now_[idx]
         self.closest[idx], self.fastest_inside[idx] = np.inf, -np.inf
+        self.drawn[idx] = dist
         self.hit[idx] = False
         self.failed[idx] = False
         self.strike_at[idx] = strike
