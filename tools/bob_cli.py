@@ -19,6 +19,7 @@ VERBS = {
                     "`bench retarget`, `bench train`"),
     "train": ("bob_policy.training", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),
     "eval": ("bob_policy.evaluation", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
+    "strike-check": ("bob_policy.strike_check", "how much of a strike task's targets the clip alone hits, per distance"),
     "eval-switches": ("bob_policy.switch_eval", "the policy set's skill switches and strikes in full physics (JSON)"),
     "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
     "retarget": ("bob_retarget.retarget_cli", "BVH motion capture to Bob clips, with a quality report and a picture each"),

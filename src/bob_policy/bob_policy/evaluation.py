@@ -43,7 +43,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
     hits, misses = np.zeros(episodes, dtype=int), np.zeros(episodes, dtype=int)   # per target, see StrikeTask
     why = []        # per miss: (kind, m outside the sphere, m/s inside), StrikeTask.miss_kinds
-    judged = []     # per target: (its drawn distance, hit)
+    judged = []     # per target: (its drawn distance, "hit" or the miss's kind)
     images = []
     renderer = _renderer(env) if video or sheet else None
     for t in range(steps):
@@ -59,13 +59,15 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
             # A target replaced unhit is a miss, and so is the one a fall leaves.
             replaced, left = alive & info["missed"], alive & newly & ~env.strike.hit & ~info["missed"]
             misses += replaced | left
-            judged += [(d, True) for d in st.drawn[alive & info["hit"]]]
-            judged += [(d, False) for d in np.concatenate([st.previous["drawn"][replaced], st.drawn[left]])]
-            why += env.strike.miss_kinds(np.flatnonzero(replaced), previous=True)
+            judged += [(d, "hit") for d in st.drawn[alive & info["hit"]]]
             # A fall's target: missed already if its moment had come (or a torso touched it).
-            came = left & env.strike.pending_missed(env.frame)
-            why += env.strike.miss_kinds(np.flatnonzero(came))
-            why += [("fell", float("nan"), float("nan"))] * int((left & ~came).sum())
+            came = left & st.pending_missed(env.frame)
+            for miss, drawn in ((st.miss_kinds(np.flatnonzero(replaced), previous=True), st.previous["drawn"][replaced]),
+                                (st.miss_kinds(np.flatnonzero(came)), st.drawn[came]),
+                                ([("fell", float("nan"), float("nan"))] * int((left & ~came).sum()),
+                                 st.drawn[left & ~came])):
+                why += miss
+                judged += [(d, m[0]) for d, m in zip(drawn, miss)]
         fell_at[newly] = (t + 1) * env.world.control_dt
         alive &= ~newly
         if not env.ref.loop and (env.frame >= env.ref.num_frames - 1).all():
@@ -75,8 +77,9 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     if env.strike is not None:
         pending = alive & env.strike.pending_missed(env.frame)   # its moment came, no hit yet
         misses += pending
-        why += env.strike.miss_kinds(np.flatnonzero(pending))
-        judged += [(d, False) for d in env.strike.drawn[pending]]
+        miss = env.strike.miss_kinds(np.flatnonzero(pending))
+        why += miss
+        judged += [(d, m[0]) for d, m in zip(env.strike.drawn[pending], miss)]
     env.close()
     n_cycles = (steps * env.world.control_dt) / (env.ref.num_frames * env.world.control_dt)
     survived = int(np.sum(np.isnan(fell_at)))
@@ -95,7 +98,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
                             "targets": targets,
                             "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
                             "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed,
-                            "misses": _miss_summary(why), "by_distance": _by_distance(judged, c.distance)}
+                            "misses": _miss_summary(why), "by_distance": by_distance(judged, c.distance)}
     if images:
         import imageio.v2 as imageio
         for path in (video, sheet):
@@ -124,15 +127,15 @@ def _miss_summary(why: list) -> dict:
     return out
 
 
-def _by_distance(judged: list, span, bins: int = 3) -> list[dict]:
-    """Hits per band of the targets' drawn distance (near to far): where a strike
-    policy still misses, and what a target curriculum has to move."""
+def by_distance(judged: list, span, bins: int = 3) -> list[dict]:
+    """Hits and misses (by kind) per band of the targets' drawn distance, near to far:
+    where a strike policy still misses, and what a target curriculum has to move."""
     edges = np.linspace(span[0], span[1], bins + 1)
     out = []
     for lo, hi in zip(edges[:-1], edges[1:]):
-        inside = [hit for d, hit in judged if lo - 1e-9 <= d < hi or (hi == edges[-1] and d == hi)]
+        inside = [k for d, k in judged if lo - 1e-9 <= d < hi or (hi == edges[-1] and d == hi)]
         out.append({"distance_m": [round(float(lo), 3), round(float(hi), 3)], "targets": len(inside),
-                    "hits": int(sum(inside))})
+                    "hits": inside.count("hit"), **{k: inside.count(k) for k in ("wide", "slow", "touched", "fell")}})
     return out
 
 

@@ -165,6 +165,8 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     bands = s["by_distance"]        # every target in one band of its drawn distance
     assert [b["distance_m"] for b in bands] == [[0.45, 0.55], [0.55, 0.65], [0.65, 0.75]]
     assert sum(b["targets"] for b in bands) == s["targets"] and sum(b["hits"] for b in bands) == s["hits"]
+    for kind in ("wide", "slow", "touched", "fell"):
+        assert sum(b[kind] for b in bands) == m[kind]
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
 
 

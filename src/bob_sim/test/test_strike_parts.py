@@ -190,3 +190,33 @@ def test_placing_bob_on_the_reference_mid_run_hands_over_to_full_physics():
     s, ref = sim.state(), sim.reference_pose()
     assert np.allclose(s.root_pos, ref.root_pos) and np.allclose(s.joint_pos, ref.joint_pos)
     assert np.allclose(s.root_lin_vel, ref.root_lin_vel) and np.allclose(s.joint_vel, ref.joint_vel)
+
+
+def test_the_clip_alone_is_judged_by_the_strike_rule():
+    from bob_sim.envs.imitation import ImitationConfig
+    from bob_sim.envs.strike_reference import OUTCOMES, reference_outcomes
+
+    def outcomes(clip, **strike):
+        cfg = ImitationConfig.from_dict({"clip": clip, "strike": {"bearing": 2.70, **strike}})
+        return reference_outcomes(cfg, targets=60, seed=1)
+
+    # On the pelvis's own spot at the strike: the pelvis touches it first, every time.
+    _, o = outcomes("deepmimic/spinkick", distance=[0.0, 0.01], height=[0.95, 1.0])
+    assert set(o) == {"touched"}
+    # Three metres off: nothing comes near.
+    _, o = outcomes("deepmimic/spinkick", distance=[3.0, 3.1])
+    assert set(o) == {"wide"}
+    # The kick's task: the near targets stand where its torso passes, the far ones do not.
+    kick = dict(distance=[0.45, 0.75], angle=0.5, respawn_after_s=0.6)
+    drawn, o = outcomes("deepmimic/spinkick", **kick)
+    assert set(o) <= set(OUTCOMES) and "hit" in o
+    assert outcomes("deepmimic/spinkick", **kick)[1] == o          # the same seed, the same targets
+    o = np.array(o)
+    near, far = drawn < 0.55, drawn >= 0.65
+    assert (o[near] == "touched").mean() > 0.4 and not (o[far] == "touched").any()
+    # A one-shot clip: the punch's own arm reaches most of its targets, fast enough.
+    _, o = outcomes("deepmimic/punch", limb="right_hand", bodies=["right_hand", "right_forearm"], bearing=0.25,
+                    distance=[0.45, 0.65], height=[1.2, 1.4])
+    assert o.count("hit") / len(o) > 0.8
+    with pytest.raises(ValueError, match="no strike task"):
+        reference_outcomes(ImitationConfig(clip="deepmimic/walk"))
