@@ -119,6 +119,32 @@ def test_normalizer_matches_numpy_statistics():
         norm.update(torch.from_numpy(chunk))
     np.testing.assert_allclose(norm.mean.numpy(), data.mean(0), rtol=1e-4)
     np.testing.assert_allclose(norm.var.numpy(), data.var(0), rtol=1e-3)
+    bad = torch.from_numpy(data[:5].copy())
+    bad[2, 1] = float("nan")
+    bad[4, 0] = float("inf")
+    mean = norm.mean.clone()
+    norm.update(bad)                    # the finite rows count, the others not
+    assert torch.isfinite(norm.mean).all() and torch.isfinite(norm.var).all() and not torch.equal(norm.mean, mean)
+
+
+def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
+    from bob_policy.ppo.algorithm import PPO, PPOConfig
+    from bob_policy.ppo.storage import RolloutStorage
+    torch.manual_seed(0)
+    model = ActorCritic(6, 3, (16,), (16,))
+    ppo = PPO(model, PPOConfig(epochs=1, num_minibatches=2, learning_rate=1e-3))
+    storage = RolloutStorage(4, 8, 6, 3)
+    for t in range(4):
+        obs = torch.randn(8, 6)
+        with torch.no_grad():
+            action, log_prob, value = model.act(obs)
+        if t == 2:
+            log_prob[5] = -1e4          # an action the policy "could not have taken": its ratio overflows
+        storage.add(obs, action, log_prob, value, torch.randn(8), torch.zeros(8))
+    storage.compute_returns(torch.zeros(8), 0.95, 0.95)
+    stats = ppo.update(storage)
+    assert 1 <= stats["skipped_minibatches"] <= 2
+    assert all(torch.isfinite(p).all() for p in model.parameters())
 
 
 def test_a_strike_policy_warm_started_from_imitation_acts_like_it(tiny_run, tmp_path):

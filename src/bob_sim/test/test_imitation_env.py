@@ -295,3 +295,27 @@ def test_a_target_curriculum_starts_on_the_clips_arc_and_widens_as_the_hit_rate_
         env.close()
     with pytest.raises(ValueError, match="env.strike.curriculum"):
         ImitationConfig.from_dict({"clip": "spinkick", "strike": {"curriculum": {"speed": 1}}})
+
+
+def test_a_world_whose_observation_is_not_finite_is_a_nan_episode(env):
+    """A finite state can still observe as NaN (the training run that hit one crashed
+    two iterations later with every weight NaN): it is reset and counted, like a NaN state."""
+    env.reset()
+    before = env.nan_resets
+    build = env.obs_builder.build
+    calls = []
+
+    def once_nan(*args):
+        obs = build(*args)
+        if not calls:
+            obs[3, 7] = np.nan
+        calls.append(1)
+        return obs
+    env.obs_builder.build = once_nan
+    try:
+        obs, reward, done, info = env.step(np.zeros((8, 28)))
+    finally:
+        env.obs_builder.build = build
+    assert info["nan"][3] and done[3] and not info["time_up"][3] and env.nan_resets == before + 1
+    assert env.steps[3] == 0                                  # restarted
+    assert np.all(np.isfinite(obs)) and reward[3] == 0.0 and not info["nan"][[0, 1, 2, 4]].any()

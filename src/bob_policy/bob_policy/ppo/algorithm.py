@@ -82,6 +82,7 @@ class PPO:
     def update(self, storage: RolloutStorage) -> dict[str, float]:
         cfg, model = self.cfg, self.model
         stats = {"policy_loss": 0.0, "value_loss": 0.0, "kl": 0.0, "clip_fraction": 0.0}
+        skipped = 0
         count = 0
         epoch_kl: list[float] = []
         for obs, actions, old_log_probs, old_values, adv, returns in storage.minibatches(cfg.num_minibatches,
@@ -106,7 +107,12 @@ class PPO:
             loss = policy_loss + cfg.value_coef * value_loss - cfg.entropy_coef * entropy
             self.optimizer.zero_grad()
             loss.backward()
-            nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
+            grad_norm = nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
+            if not (torch.isfinite(loss) and torch.isfinite(grad_norm)):
+                # One bad sample (an overflowing ratio, a non-finite input) would make
+                # every weight NaN for good: skip this minibatch's step and count it.
+                skipped += 1
+                continue
             self.optimizer.step()
             stats["policy_loss"] += policy_loss.item()
             stats["value_loss"] += value_loss.item()
@@ -114,6 +120,7 @@ class PPO:
             stats["clip_fraction"] += float(((ratio - 1).abs() > cfg.clip).float().mean())
             count += 1
         out = {k: v / max(count, 1) for k, v in stats.items()}
+        out["skipped_minibatches"] = skipped
         out["learning_rate"] = self.learning_rate
         out["action_std"] = model.log_std.detach().exp().mean().item()
         return out

@@ -27,6 +27,9 @@ class Normalizer(nn.Module):
 
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:
+        x = x[torch.isfinite(x).all(1)]     # a non-finite row would poison the statistics for good
+        if x.shape[0] == 0:
+            return
         b_mean, b_var, b_count = x.mean(0), x.var(0, unbiased=False), x.shape[0]
         delta = b_mean - self.mean
         total = self.count + b_count
@@ -54,7 +57,9 @@ class ActorCritic(nn.Module):
         nn.init.zeros_(self.actor[-1].bias)
 
     def distribution(self, obs_n: torch.Tensor) -> torch.distributions.Normal:
-        return torch.distributions.Normal(self.actor(obs_n), self.log_std.exp().expand(obs_n.shape[0], -1))
+        # Unvalidated: a non-finite minibatch is PPO.update's to skip, not an exception mid-run.
+        return torch.distributions.Normal(self.actor(obs_n), self.log_std.exp().expand(obs_n.shape[0], -1),
+                                          validate_args=False)
 
     def act(self, obs: torch.Tensor, deterministic: bool = False):
         obs_n = self.normalizer(obs)

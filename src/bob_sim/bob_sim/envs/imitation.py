@@ -169,7 +169,21 @@ class ImitationEnv:
         ended = np.flatnonzero(done)
         if ended.size and auto_reset:
             self._reset_worlds(ended)
-        return self.observe(), reward, done, info
+        obs = self.observe()
+        # A finite state can still give a non-finite observation (a degenerate quaternion,
+        # a sensor after MuJoCo reset a diverged world itself): such a world is a NaN
+        # episode as well. Left in, it reaches the rollout and makes every weight NaN.
+        bad = ~np.all(np.isfinite(obs), axis=1) & ~done
+        if bad.any():
+            self.nan_resets += int(bad.sum())
+            info["nan"] = nan | bad
+            info["time_up"] = info["time_up"] & ~bad
+            info["fell"] = fell & ~bad
+            done, reward = done | bad, np.where(bad, 0.0, reward)
+            if auto_reset:
+                self._reset_worlds(np.flatnonzero(bad))
+                obs = self.observe()
+        return obs, reward, done, info
 
     def close(self) -> None:
         self.world.close()
