@@ -131,9 +131,10 @@ def by_distance(judged: list, span, bins: int = 3) -> list[dict]:
     """Hits and misses (by kind) per band of the targets' drawn distance, near to far:
     where a strike policy still misses, and what a target curriculum has to move."""
     edges = np.linspace(span[0], span[1], bins + 1)
+    band = np.clip(np.searchsorted(edges, [d for d, _ in judged], "right") - 1, 0, bins - 1)
     out = []
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        inside = [k for d, k in judged if lo - 1e-9 <= d < hi or (hi == edges[-1] and d == hi)]
+    for b, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+        inside = [k for (_, k), at in zip(judged, band) if at == b]
         out.append({"distance_m": [round(float(lo), 3), round(float(hi), 3)], "targets": len(inside),
                     "hits": inside.count("hit"), **{k: inside.count(k) for k in ("wide", "slow", "touched", "fell")}})
     return out

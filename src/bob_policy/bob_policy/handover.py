@@ -45,8 +45,13 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
     folder = resolve_policy(source.policy)
     meta = read_meta(folder)
     begins_with_switch = source.switched_in if source.switched_in is not None else not meta["clip"]["loop"]
-    switched_in = depth > 0 and begins_with_switch and meta["config"]["env"].get("transitions")
-    overrides = dict(num_envs=episodes, seed=seed, episode_start_s=source.seconds, episode_end_s=source.seconds)
+    if source.switched_in and not meta["config"]["env"].get("transitions"):
+        raise ValueError(f"transition source {source.policy!r}: switched_in, but the policy was trained "
+                         "without transition starts to start it from")
+    switched_in = depth > 0 and begins_with_switch and bool(meta["config"]["env"].get("transitions"))
+    # Episodes run a fall margin past `seconds`, so the states kept near its end are checked too.
+    length = source.seconds + FALL_MARGIN_S
+    overrides = dict(num_envs=episodes, seed=seed, episode_start_s=length, episode_end_s=length)
     if switched_in:
         cfg = policy_env_config(meta, keep_transitions=True, **overrides)
         cfg.transitions.fraction = 1.0
@@ -66,11 +71,12 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
         falls = {}                               # (world, episode) -> the step it fell on
         obs = env.reset()
         last_steps = np.zeros(episodes, dtype=np.int64)
-        for _ in range(int(round(source.seconds / dt))):
+        record = int(round(source.seconds / dt))
+        for t in range(record + margin):
             obs, _, done, info = env.step(policy.act(obs))     # ended worlds restart on a random frame
             steps = env.steps.copy()
             i, _ = env.ref.index(env.frame)
-            keep = window[i] & (steps >= warmup) & ~done
+            keep = window[i] & (steps >= warmup) & ~done & (t < record)
             if keep.any():
                 state = env.bob_state()
                 for k in KEYS:

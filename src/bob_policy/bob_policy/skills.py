@@ -164,9 +164,11 @@ def load_policy_set(name_or_path: str) -> PolicySet:
 
 
 def _policy_set_data(name_or_path: str, seen: tuple[str, ...]) -> tuple[Path, dict]:
-    """A policy set file's mapping, with `extends: OTHER` resolved: OTHER's settings,
-    this file's on top (a skill named in both takes this file's keys over OTHER's, a
-    new one is added), so a variant states only what differs."""
+    """A policy set file's mapping, with `extends: OTHER` resolved (a shipped set's
+    name, or a path relative to this file): OTHER's settings, this file's on top, a
+    key at a time (a `switch:` mapping replaces OTHER's whole); a skill named in both
+    takes this file's keys over OTHER's, a new one is added after OTHER's. So a
+    variant states only what differs."""
     path = Path(name_or_path)
     if not path.is_file():
         path = policy_sets_dir() / f"{name_or_path}.yaml"
@@ -181,6 +183,8 @@ def _policy_set_data(name_or_path: str, seen: tuple[str, ...]) -> tuple[Path, di
         return path, data
     data = dict(data)
     base_name = str(data.pop("extends"))
+    if (path.parent / base_name).is_file():
+        base_name = str(path.parent / base_name)
     if base_name in seen:
         raise PolicySetError(f"{path}: extends {base_name!r}, which extends it again")
     _, base = _policy_set_data(base_name, seen + (base_name,))

@@ -24,12 +24,7 @@ from .training import TrainConfig
 
 
 def _env_config(source: Path):
-    if source.is_dir():
-        return policy_env_config(read_meta(source))
-    cfg = TrainConfig.load(source).env
-    if cfg.strike is not None:
-        cfg.strike.curriculum = None
-    return cfg
+    return policy_env_config(read_meta(source)) if source.is_dir() else TrainConfig.load(source).env
 
 
 def check(source: Path, targets: int = 600, seed: int = 0) -> dict:
@@ -52,7 +47,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = parser.parse_args(argv)
     try:
         result = check(args.source, args.targets, args.seed)
-    except (OSError, ValueError, TypeError, CheckpointError) as exc:
+    except (OSError, ValueError, CheckpointError) as exc:
         print(f"bob strike-check: {exc}", file=sys.stderr)
         return 2
     print(f"{result['clip']}: its own motion hits {result['hit_rate']:.2f} of {args.targets} targets "

@@ -138,7 +138,8 @@ class Trainer:
         self.env.samples = self.samples
         if self.env.strike is not None and self.cfg.env.strike.curriculum is not None:
             # A run that had no curriculum (e.g. a shipped policy) starts the curriculum at 0.
-            self.env.strike.level = float(t.get("curriculum_level", 0.0))
+            level = t.get("curriculum_level")
+            self.env.strike.level = 0.0 if level is None else float(level)
         self.history = t.get("history", [])
         print(f"[train] resumed {folder}: {self.samples / 1e6:.2f} M samples, {self.wall / 60:.1f} min", flush=True)
 

@@ -142,8 +142,10 @@ def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
             log_prob[5] = -1e4          # an action the policy "could not have taken": its ratio overflows
         storage.add(obs, action, log_prob, value, torch.randn(8), torch.zeros(8))
     storage.compute_returns(torch.zeros(8), 0.95, 0.95)
+    rate = ppo.learning_rate
     stats = ppo.update(storage)
     assert 1 <= stats["skipped_minibatches"] <= 2
+    assert stats["learning_rate"] >= rate        # a skipped minibatch's (infinite) KL does not cut the rate
     assert all(torch.isfinite(p).all() for p in model.parameters())
 
 
@@ -196,10 +198,12 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
 
 
-def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys):
+def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys, monkeypatch):
     """A transition source that is a policy: its rollout states on the given frames,
     recorded by the trainer, become the follower's episode starts."""
+    import bob_policy.handover as handover
     from bob_policy.handover import record_handover_states
+    monkeypatch.setattr(handover, "FALL_MARGIN_S", 0.1)     # the barely trained walk falls within 2 s
     from bob_sim.envs.transitions import TransitionSource
     _, out = tiny_run
     states = record_handover_states(TransitionSource(policy=str(out / "latest"), frames=(0, 10), seconds=1.0),
@@ -229,7 +233,7 @@ def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_
     assert read_meta(tmp_path / "run" / "latest")["training"]["samples"] == 32
 
 
-def test_a_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatch):
+def test_a_source_is_recorded_as_the_app_starts_it(tiny_run, tmp_path, monkeypatch):
     """The punch always begins with a switch in the app: its recording episodes all
     start as its own transition starts (from the walk); a looping source does where
     it says so (`switched_in`)."""
@@ -254,6 +258,7 @@ def test_a_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatch):
             seen.append(cfg)
             super().__init__(cfg, **kw)
     monkeypatch.setattr(handover, "ImitationEnv", Watched)
+    monkeypatch.setattr(handover, "FALL_MARGIN_S", 0.1)     # the untrained punch falls soon
     states = handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0),
                                              episodes=4)
     assert seen[0].transitions.fraction == 1.0 and seen[0].transitions.frames == [0, 16]
@@ -278,6 +283,9 @@ def test_a_source_is_recorded_as_the_app_starts_it(tmp_path, monkeypatch):
         handover.record_handover_states(TransitionSource(policy=str(kick), frames=(0, 8), seconds=1.6,
                                                          switched_in=switched_in), episodes=4)
     assert seen[-2].transitions is None and seen[-1].transitions.fraction == 1.0
+    assert seen[-1].episode_end_s == pytest.approx(1.6 + 0.1)     # falls just after the end are seen too
+    with pytest.raises(ValueError, match="without transition starts"):
+        handover.record_handover_states(TransitionSource(policy=str(tiny_run[1] / "latest"), switched_in=True), episodes=2)
 
 
 def test_a_one_group_optimizer_state_resumes_with_the_critic_on_a_rate_of_its_own(tmp_path):

@@ -271,20 +271,32 @@ def test_a_target_curriculum_starts_on_the_clips_arc_and_widens_as_the_hit_rate_
                 out.append(np.linalg.norm(st.target[:, :2] - anchor, axis=1))
             return np.concatenate(out)
 
+        def judge(hits, resolved, level=None):
+            """Resolve targets one at a time (world 0's), drawn at `level` (default: the current)."""
+            st.drawn_level[:] = st.level if level is None else level
+            moved, none = False, np.zeros(4, dtype=bool)
+            for i in range(resolved):
+                one = np.arange(4) == 0
+                moved |= st.score(one if i < hits else none, none, none if i < hits else one)
+            return moved
+
         assert st.level == 0.0 and st.distribution() == ((0.65, 0.75), 0.1)
         d = drawn()
-        assert d.min() >= 0.65 - 1e-9 and d.max() <= 0.75 + 1e-9
+        assert d.min() >= 0.65 - 1e-9 and d.max() <= 0.75 + 1e-9 and np.all(st.drawn_level == 0.0)
         # Judged per window of resolved targets: 79 of 100 keeps the level, 85 of 100 moves it.
-        assert not st.score(50, 60) and not st.score(29, 40) and st.level == 0.0
-        assert st.score(85, 100) and st.level == 0.5
+        assert not judge(50, 60) and not judge(29, 40) and st.level == 0.0
+        assert judge(85, 100) and st.level == 0.5
+        # Targets still out from before the promotion do not judge the new level.
+        assert not judge(100, 100, level=0.0) and st.judged == [0, 0] and st.level == 0.5
         (lo, hi), angle = st.distribution()
         assert lo == pytest.approx(0.55) and hi == pytest.approx(0.75) and angle == pytest.approx(0.3)
-        assert st.score(90, 100) and st.level == 1.0 and st.distribution() == ((0.45, 0.75), 0.5)
-        assert not st.score(100, 100) and st.level == 1.0          # the stated distribution is the last
+        assert judge(90, 100) and st.level == 1.0 and st.distribution() == ((0.45, 0.75), 0.5)
+        assert not judge(100, 100) and st.level == 1.0          # the stated distribution is the last
         d = drawn()
         assert d.min() >= 0.45 - 1e-9 and d.max() <= 0.75 + 1e-9 and d.min() < 0.55
         # The env scores what its steps resolve.
         st.level, st.judged = 0.0, [0, 0]
+        env.reset()
         hits = resolved = 0
         for _ in range(90):
             _, _, _, info = env.step(np.zeros((4, env.num_actions)))

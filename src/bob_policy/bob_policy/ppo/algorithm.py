@@ -94,10 +94,6 @@ class PPO:
             with torch.no_grad():
                 ratio_log = log_probs - old_log_probs
                 kl = ((ratio_log.exp() - 1) - ratio_log).mean()     # an unbiased, low-variance KL estimate
-            epoch_kl.append(float(kl))
-            if len(epoch_kl) == cfg.num_minibatches:
-                self._adapt_learning_rate(sum(epoch_kl) / len(epoch_kl))
-                epoch_kl = []
             ratio = torch.exp(log_probs - old_log_probs)
             surrogate = torch.min(ratio * adv, torch.clamp(ratio, 1 - cfg.clip, 1 + cfg.clip) * adv)
             policy_loss = -surrogate.mean()
@@ -113,6 +109,11 @@ class PPO:
                 # every weight NaN for good: skip this minibatch's step and count it.
                 skipped += 1
                 continue
+            # The KL schedule reads only minibatches that were learned from.
+            epoch_kl.append(float(kl))
+            if len(epoch_kl) == cfg.num_minibatches:
+                self._adapt_learning_rate(sum(epoch_kl) / len(epoch_kl))
+                epoch_kl = []
             self.optimizer.step()
             stats["policy_loss"] += policy_loss.item()
             stats["value_loss"] += value_loss.item()

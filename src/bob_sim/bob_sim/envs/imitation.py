@@ -161,7 +161,7 @@ class ImitationEnv:
             a = self.layout.root_qpos
             missed = self.strike.advance(self.frame, self.world.qpos[:, a:a + 3], self.world.qpos[:, a + 3:a + 7])
             open_ = done & self.strike.pending_missed(self.frame)
-            self.strike.score(int(hit.sum()), int(hit.sum() + missed.sum() + open_.sum()))
+            self.strike.score(hit, missed, open_)
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan, "nan": nan,
                 "tracking_error": self.tracking_error(cur, ref), "hit": hit, "missed": missed, "target_open": open_}
         if nan.any():
@@ -177,8 +177,6 @@ class ImitationEnv:
         if bad.any():
             self.nan_resets += int(bad.sum())
             info["nan"] = nan | bad
-            info["time_up"] = info["time_up"] & ~bad
-            info["fell"] = fell & ~bad
             done, reward = done | bad, np.where(bad, 0.0, reward)
             if auto_reset:
                 self._reset_worlds(np.flatnonzero(bad))

@@ -133,8 +133,10 @@ class StrikeTask:
         self.closest = np.full(num_envs, np.inf)
         self.fastest_inside = np.full(num_envs, -np.inf)
         self.drawn = np.zeros(num_envs)       # each target's drawn distance (m), what the curriculum moves
+        self.drawn_level = np.zeros(num_envs)  # the curriculum level each target was drawn at
         self.previous = {"closest": self.closest.copy(), "fastest_inside": self.fastest_inside.copy(),
-                         "failed": self.failed.copy(), "drawn": self.drawn.copy()}
+                         "failed": self.failed.copy(), "drawn": self.drawn.copy(),
+                         "drawn_level": self.drawn_level.copy()}
         self.obs_size = 4
         # Curriculum: the level new targets are drawn at, and the targets resolved
         # (hits, all) since the level last moved.
@@ -150,13 +152,19 @@ class StrikeTask:
         lo, hi = ((1 - t) * a + t * b for a, b in zip(cur.distance, c.distance))
         return (lo, hi), (1 - t) * cur.angle + t * c.angle
 
-    def score(self, hits: int, resolved: int) -> bool:
-        """Count `resolved` targets, `hits` of them hit; True when this moved the level."""
+    def score(self, hit: np.ndarray, missed: np.ndarray, open_: np.ndarray) -> bool:
+        """Count the targets a step resolved (per world: `hit` its current one, `missed`
+        its previous one, replaced unhit, `open_` its current one, its episode ended)
+        that were drawn at the current level; True when this moved the level. Targets
+        drawn before a promotion do not judge the level after it."""
         cur = self.cfg.curriculum
         if cur is None or self.level >= 1.0:
             return False
+        now = np.isclose(self.drawn_level, self.level)
+        was = np.isclose(self.previous["drawn_level"], self.level)
+        hits = int((hit & now).sum())
         self.judged[0] += hits
-        self.judged[1] += resolved
+        self.judged[1] += hits + int((missed & was).sum() + (open_ & now).sum())
         if self.judged[1] < cur.window:
             return False
         rate = self.judged[0] / self.judged[1]
@@ -227,10 +235,10 @@ class StrikeTask:
         self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
         self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
         for name, now_ in (("closest", self.closest), ("fastest_inside", self.fastest_inside),
-                           ("failed", self.failed), ("drawn", self.drawn)):
+                           ("failed", self.failed), ("drawn", self.drawn), ("drawn_level", self.drawn_level)):
             self.previous[name][idx] = now_[idx]
         self.closest[idx], self.fastest_inside[idx] = np.inf, -np.inf
-        self.drawn[idx] = dist
+        self.drawn[idx], self.drawn_level[idx] = dist, self.level
         self.hit[idx] = False
         self.failed[idx] = False
         self.strike_at[idx] = strike
@@ -288,13 +296,14 @@ class StrikeTask:
             out.append((kind, max(closest - self.cfg.radius, 0.0), fastest if np.isfinite(fastest) else float("nan")))
         return out
 
-    def _distances(self, body_pos, body_quat, point_body, point_local):
-        """(N, ..., P) distances of body-fixed points to the target centre, the vectors
-        to it, and the points' offsets from their bodies' origins; the body arrays are
-        (N, ..., B, k)."""
+    def _distances(self, body_pos, body_quat, point_body, point_local, target=None):
+        """(N, ..., P) distances of body-fixed points to the target centres (N, 3; default:
+        the worlds' targets), the vectors to them, and the points' offsets from their
+        bodies' origins; the body arrays are (N, ..., B, k)."""
         q = body_quat[..., point_body, :]
         arm = quat_rotate(q, np.broadcast_to(point_local, q.shape[:-1] + (3,)))
-        target = self.target.reshape((self.n,) + (1,) * (body_pos.ndim - 2) + (3,))
+        target = self.target if target is None else target
+        target = target.reshape((len(target),) + (1,) * (body_pos.ndim - 2) + (3,))
         to_target = target - (body_pos[..., point_body, :] + arm)
         return np.linalg.norm(to_target, axis=-1), to_target, arm
 

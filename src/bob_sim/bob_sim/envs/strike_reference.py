@@ -35,11 +35,12 @@ def reference_outcomes(env_cfg, targets: int = 600, seed: int = 0, substeps: int
     env = ImitationEnv(replace(env_cfg, num_envs=1, transitions=None))     # its model, layout and reference
     env.close()
     model, layout, ref, clip, control_dt = env.world.model, env.layout, env.ref, env.clip, env.world.control_dt
-    task = StrikeTask(env_cfg.strike, model, layout, targets, np.random.default_rng(seed), ref)
+    stated = replace(env_cfg.strike, curriculum=None)                        # the distribution `bob eval` uses
+    task = StrikeTask(stated, model, layout, targets, np.random.default_rng(seed), ref)
     c, k = task.cfg, task.strike_frame
     # The target a training episode kicks at: a loop's second strike, drawn when its
     # first one is `respawn_after_s` past; a one-shot clip's, drawn at its start.
-    strike, appear = (k + ref.num_frames, k + task.respawn_frames) if ref.loop else (k, 0)
+    strike, appear = (k + ref.num_frames, k + task.respawn_frames + 1) if ref.loop else (k, 0)   # as advance()
     now = np.full(targets, appear)
     i, _ = ref.index(now)
     task.reset(np.arange(targets), now, ref.root_pos[i] + ref.offset(now), ref.root_quat[i])
@@ -71,20 +72,15 @@ def _bodies(model, layout, sampler: ClipSampler, times: np.ndarray) -> tuple[np.
 
 def _judge(task: StrikeTask, part: slice, pos: np.ndarray, quat: np.ndarray, dt: float) -> list[str]:
     """The task's rule (StrikeTask.update) over time for the targets in `part`."""
-    n = part.stop - part.start
-    saved = task.target, task.n
-    task.target, task.n = task.target[part], n
-    try:
-        body_pos = np.broadcast_to(pos, (n,) + pos.shape)
-        body_quat = np.broadcast_to(quat, (n,) + quat.shape)
-        near, _, _ = task._distances(body_pos, body_quat, task.forbidden_body, task.forbidden_local)
-        touch = np.any(near <= task.cfg.radius + task.forbidden_thick, axis=-1)            # (n, T)
-        dist, to_target, arm = task._distances(body_pos, body_quat, task.point_body, task.point_local)
-        points = np.broadcast_to(pos[:, task.point_body], dist.shape + (3,)) + arm
-        vel = np.gradient(points, dt, axis=1)
-        speed = (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
-    finally:
-        task.target, task.n = saved
+    target = task.target[part]
+    body_pos = np.broadcast_to(pos, (len(target),) + pos.shape)
+    body_quat = np.broadcast_to(quat, (len(target),) + quat.shape)
+    near, _, _ = task._distances(body_pos, body_quat, task.forbidden_body, task.forbidden_local, target)
+    touch = np.any(near <= task.cfg.radius + task.forbidden_thick, axis=-1)            # (n, T)
+    dist, to_target, arm = task._distances(body_pos, body_quat, task.point_body, task.point_local, target)
+    points = np.broadcast_to(pos[:, task.point_body], dist.shape + (3,)) + arm
+    vel = np.gradient(points, dt, axis=1)
+    speed = (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
     inside = dist <= task.cfg.radius
     strikes = np.any(inside & (speed >= task.min_speed), axis=-1)
     never = touch.shape[1]
