@@ -25,10 +25,13 @@ env:
     weight_ramp_samples: 3.0e6   # imitation first: a strike learned from scratch trades tracking away
   transitions:
     # In the app the punch starts from the walk, on its guard frames (policy set: frames
-    # [0, 16]): from the walk policy's own states (bob_policy.handover), as the app's are.
+    # [0, 16]): from the walk policy's own states (bob_policy.handover), as the app's are:
+    # a settled walk, and a walk 0.3-3 s after it took over from a kick or a punch
+    # (switched_in), as when strikes come one after another.
     # (The first 8.68 M samples handed over from the walk clip's states.)
     sources:
       - {policy: walk}
+      - {policy: walk, switched_in: true, seconds: 3.0}
     frames: [0, 16]
     fraction: 0.4
     velocity_noise: 0.2
@@ -44,7 +47,8 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 11.7e6       # shipped: 10.65 M (8.68 M, then 1.97 M with handovers from the walk policy)
+  max_samples: 13.5e6       # shipped: 8.68 M; 1.97 M with handovers from the walk policy; 2.85 M with the
+                            # walk after a strike too
   max_wall_s: 14400
   seed: 1
   checkpoint_every: 10

@@ -25,7 +25,7 @@ env:
     height: [1.3, 1.4]
     radius: 0.2
     min_speed: 1.5
-    weight: 0.3
+    weight: 0.5               # the task's share (DeepMimic's strike: 0.3; shipped: 0.3 to 10.08 M, then 0.5)
     weight_ramp_samples: 1.0e6   # the task's share grows slowly, so the imitation is not unlearned
     respawn_after_s: 0.6
     miss_after_s: 0.1

@@ -13,10 +13,11 @@ env:
     # steps away (50-64). The handover states are the trained strike policies' own, as
     # the app's are (bob_policy.handover), and the clip kick's for the stand-in in the
     # `strike` set. 40 % of the episodes start that way, the root's speed off by up to
-    # 0.2 m/s on top, so the walk takes over without a fall.
+    # 0.2 m/s on top, so the walk takes over without a fall. The app leaves the kick one
+    # cycle after the walk handed over to it: recorded that way (switched_in, 1.8 s).
     sources:
       - {policy: punch_strike, frames: [50, 65]}
-      - {policy: spinkick_strike, frames: [0, 8]}
+      - {policy: spinkick_strike, frames: [0, 8], switched_in: true, seconds: 1.8}
       - {clip: deepmimic/spinkick, frames: [0, 8]}
     fraction: 0.4
     velocity_noise: 0.2
@@ -32,7 +33,8 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 12.5e6       # shipped: 3.56 M from scratch, 5.9 M with clip transition starts, 3 M with policy ones
-  max_wall_s: 10800         # the 2-hour target is the imitation's (24 min); the rest teaches switching
+  max_samples: 22.0e6       # shipped: 3.56 M from scratch, 5.9 M with clip transition starts, 3 M with policy ones,
+                            # then 3.5 M with the kick's recorded as the app leaves it (switched_in)
+  max_wall_s: 12600         # the 2-hour target is the imitation's (24 min); the rest teaches switching
   seed: 1
   checkpoint_every: 10
