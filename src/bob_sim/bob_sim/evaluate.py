@@ -119,8 +119,8 @@ def evaluate_bag(bag: Path) -> RunReport:
     skills = skills_summary(segments, times, {"global": err_global, "root_relative": err_local}) if segments else {}
     attempts = strike_attempts(records, segments, goals)
     strike = strike_summary(attempts) if attempts else {}
-    notes = [f"skill {s} is a stand-in (its trained policy is missing): hits and tracking error measure "
-             "the stand-in, not the skill" for s in skills.get("stand_ins", [])]
+    notes = [f"skill {s} is a stand-in (clip tracking, not a trained policy): hits and tracking error "
+             "measure the stand-in, not the skill" for s in skills.get("stand_ins", [])]
     return RunReport(bag=str(bag), steps=steps, sim_seconds=sim_end, wall_seconds=summary.duration_ns / 1e9,
                      tracking_error_cm=tracking, events=dict(events), rejected=rejected,
                      falls=events.get("FALL", 0),
