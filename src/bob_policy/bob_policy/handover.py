@@ -49,9 +49,13 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
         raise ValueError(f"transition source {source.policy!r}: switched_in, but the policy was trained "
                          "without transition starts to start it from")
     switched_in = depth > 0 and begins_with_switch and bool(meta["config"]["env"].get("transitions"))
-    # Episodes run a fall margin past `seconds`, so the states kept near its end are checked too.
-    length = source.seconds + FALL_MARGIN_S
-    overrides = dict(num_envs=episodes, seed=seed, episode_start_s=length, episode_end_s=length)
+    # Episodes of `seconds`: a state in the last FALL_MARGIN_S is kept unchecked. Running a
+    # margin past the end to check those too drops the kick's states it would fall from a
+    # cycle later, which the walk, taking over there, still has to learn. Tried once: the
+    # walk trained on 2.4 M samples more with it fell after 50 of 65 kick handovers, 34
+    # of 64 before (./bob eval-switches, strike_trained, seeds 0-2; not separated from
+    # the extra training).
+    overrides = dict(num_envs=episodes, seed=seed, episode_start_s=source.seconds, episode_end_s=source.seconds)
     if switched_in:
         cfg = policy_env_config(meta, keep_transitions=True, **overrides)
         cfg.transitions.fraction = 1.0
@@ -71,12 +75,11 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
         falls = {}                               # (world, episode) -> the step it fell on
         obs = env.reset()
         last_steps = np.zeros(episodes, dtype=np.int64)
-        record = int(round(source.seconds / dt))
-        for t in range(record + margin):
+        for _ in range(int(round(source.seconds / dt))):
             obs, _, done, info = env.step(policy.act(obs))     # ended worlds restart on a random frame
             steps = env.steps.copy()
             i, _ = env.ref.index(env.frame)
-            keep = window[i] & (steps >= warmup) & ~done & (t < record)
+            keep = window[i] & (steps >= warmup) & ~done
             if keep.any():
                 state = env.bob_state()
                 for k in KEYS:

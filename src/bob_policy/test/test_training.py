@@ -198,12 +198,10 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
 
 
-def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys, monkeypatch):
+def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys):
     """A transition source that is a policy: its rollout states on the given frames,
     recorded by the trainer, become the follower's episode starts."""
-    import bob_policy.handover as handover
     from bob_policy.handover import record_handover_states
-    monkeypatch.setattr(handover, "FALL_MARGIN_S", 0.1)     # the barely trained walk falls within 2 s
     from bob_sim.envs.transitions import TransitionSource
     _, out = tiny_run
     states = record_handover_states(TransitionSource(policy=str(out / "latest"), frames=(0, 10), seconds=1.0),
@@ -258,7 +256,6 @@ def test_a_source_is_recorded_as_the_app_starts_it(tiny_run, tmp_path, monkeypat
             seen.append(cfg)
             super().__init__(cfg, **kw)
     monkeypatch.setattr(handover, "ImitationEnv", Watched)
-    monkeypatch.setattr(handover, "FALL_MARGIN_S", 0.1)     # the untrained punch falls soon
     states = handover.record_handover_states(TransitionSource(policy=str(folder), frames=(20, 40), seconds=1.0),
                                              episodes=4)
     assert seen[0].transitions.fraction == 1.0 and seen[0].transitions.frames == [0, 16]
@@ -283,7 +280,6 @@ def test_a_source_is_recorded_as_the_app_starts_it(tiny_run, tmp_path, monkeypat
         handover.record_handover_states(TransitionSource(policy=str(kick), frames=(0, 8), seconds=1.6,
                                                          switched_in=switched_in), episodes=4)
     assert seen[-2].transitions is None and seen[-1].transitions.fraction == 1.0
-    assert seen[-1].episode_end_s == pytest.approx(1.6 + 0.1)     # falls just after the end are seen too
     with pytest.raises(ValueError, match="without transition starts"):
         handover.record_handover_states(TransitionSource(policy=str(tiny_run[1] / "latest"), switched_in=True), episodes=2)
 

@@ -33,8 +33,8 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
-  max_samples: 22.0e6       # shipped: 3.56 M from scratch, 5.9 M with clip transition starts, 3 M with policy ones,
+  max_samples: 16.0e6       # shipped: 3.56 M from scratch, 5.9 M with clip transition starts, 3 M with policy ones,
                             # then 3.5 M with the kick's recorded as the app leaves it (switched_in)
-  max_wall_s: 12600         # the 2-hour target is the imitation's (24 min); the rest teaches switching
+  max_wall_s: 10800         # the 2-hour target is the imitation's (24 min); the rest teaches switching
   seed: 1
   checkpoint_every: 10
