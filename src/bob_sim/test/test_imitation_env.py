@@ -331,3 +331,21 @@ def test_a_world_whose_observation_is_not_finite_is_a_nan_episode(env):
     assert info["nan"][3] and done[3] and not info["time_up"][3] and env.nan_resets == before + 1
     assert env.steps[3] == 0                                  # restarted
     assert np.all(np.isfinite(obs)) and reward[3] == 0.0 and not info["nan"][[0, 1, 2, 4]].any()
+
+
+def test_transition_sources_share_the_handovers_by_their_weights():
+    cfg = ImitationConfig.from_dict({"clip": "deepmimic/punch", "num_envs": 1, "seed": 4, "transitions": {
+        "sources": [{"clip": "deepmimic/walk"}, {"clip": "deepmimic/spinkick", "frames": [0, 8], "weight": 3.0}],
+        "fraction": 1.0, "frames": [0, 16]}})
+    env = ImitationEnv(cfg)
+    try:
+        walk, kick = env.transitions.sources
+        _, state = env.transitions.sample(400)
+        from_kick = [np.abs(kick.joint_pos - j).max(axis=1).min() < 1e-12 for j in state["joint_pos"]]
+        from_walk = [np.abs(walk.joint_pos - j).max(axis=1).min() < 1e-12 for j in state["joint_pos"]]
+        assert all(a != b for a, b in zip(from_kick, from_walk))       # each from one source
+        assert 0.68 < np.mean(from_kick) < 0.82                          # 3 to 1
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="weight must be positive"):
+        ImitationConfig.from_dict({"clip": "walk", "transitions": {"sources": [{"clip": "walk", "weight": 0}]}})

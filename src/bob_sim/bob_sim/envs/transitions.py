@@ -43,12 +43,15 @@ class TransitionSource:
     # which always begins with a switch; give true for a looping skill the app leaves
     # soon after switching to it (the kick: one cycle, then back to the walk).
     switched_in: Optional[bool] = None
+    weight: float = 1.0                   # its share of the handover starts, relative to the other sources'
 
     def __post_init__(self):
         if (self.clip is None) == (self.policy is None):
             raise ValueError(f"env.transitions.sources: give a clip or a policy, not {self}")
         if self.seconds <= 0:
             raise ValueError(f"env.transitions.sources: seconds must be positive, got {self.seconds}")
+        if not self.weight > 0:
+            raise ValueError(f"env.transitions.sources: weight must be positive, got {self.weight}")
 
 
 @dataclass
@@ -134,7 +137,8 @@ class TransitionStarts:
         """(own frames, state) for n handovers; state: root_pos, root_quat, joint_pos,
         root_lin_vel (world), root_ang_vel (body frame, as MuJoCo's qvel), joint_vel."""
         own = self.own
-        which = self.rng.integers(0, len(self.sources), size=n)
+        weights = np.array([s.weight for s in self.cfg.sources], dtype=float)
+        which = self.rng.choice(len(self.sources), size=n, p=weights / weights.sum())
         frames = np.zeros(n, dtype=np.int64)
         keys = ("root_pos", "root_quat", "joint_pos", "root_lin_vel", "root_ang_vel", "joint_vel")
         state = {k: [] for k in keys}
