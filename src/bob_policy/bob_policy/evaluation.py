@@ -42,8 +42,9 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     fell_at = np.full(episodes, np.nan)
     err_local, err_global, count = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
     hits, misses = np.zeros(episodes, dtype=int), np.zeros(episodes, dtype=int)   # per target, see StrikeTask
-    why = []        # per miss: (kind, m outside the sphere, m/s inside), StrikeTask.miss_kinds
-    judged = []     # per target: (its drawn distance, "hit" or the miss's kind)
+    # Per target: (its drawn distance, "hit" or the miss's kind, m outside the sphere,
+    # m/s inside), the last three as StrikeTask.miss_kinds gives them.
+    judged = []
     images = []
     renderer = _renderer(env) if video or sheet else None
     for t in range(steps):
@@ -57,17 +58,16 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
             st = env.strike
             hits += alive & info["hit"]
             # A target replaced unhit is a miss, and so is the one a fall leaves.
-            replaced, left = alive & info["missed"], alive & newly & ~env.strike.hit & ~info["missed"]
+            replaced, left = alive & info["missed"], alive & newly & ~st.hit & ~info["missed"]
             misses += replaced | left
-            judged += [(d, "hit") for d in st.drawn[alive & info["hit"]]]
+            judged += [(d, "hit", 0.0, float("nan")) for d in st.drawn[alive & info["hit"]]]
             # A fall's target: missed already if its moment had come (or a torso touched it).
             came = left & st.pending_missed(env.frame)
             for miss, drawn in ((st.miss_kinds(np.flatnonzero(replaced), previous=True), st.previous["drawn"][replaced]),
                                 (st.miss_kinds(np.flatnonzero(came)), st.drawn[came]),
                                 ([("fell", float("nan"), float("nan"))] * int((left & ~came).sum()),
                                  st.drawn[left & ~came])):
-                why += miss
-                judged += [(d, m[0]) for d, m in zip(drawn, miss)]
+                judged += [(d, *m) for d, m in zip(drawn, miss)]
         fell_at[newly] = (t + 1) * env.world.control_dt
         alive &= ~newly
         if not env.ref.loop and (env.frame >= env.ref.num_frames - 1).all():
@@ -77,9 +77,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
     if env.strike is not None:
         pending = alive & env.strike.pending_missed(env.frame)   # its moment came, no hit yet
         misses += pending
-        miss = env.strike.miss_kinds(np.flatnonzero(pending))
-        why += miss
-        judged += [(d, m[0]) for d, m in zip(env.strike.drawn[pending], miss)]
+        judged += [(d, *m) for d, m in zip(env.strike.drawn[pending], env.strike.miss_kinds(np.flatnonzero(pending)))]
     env.close()
     n_cycles = (steps * env.world.control_dt) / (env.ref.num_frames * env.world.control_dt)
     survived = int(np.sum(np.isnan(fell_at)))
@@ -98,7 +96,8 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
                             "targets": targets,
                             "limb": c.limb, "distance_m": list(c.distance), "angle_rad": c.angle,
                             "height_m": list(c.height), "radius_m": c.radius, "min_speed_m_s": c.min_speed,
-                            "misses": _miss_summary(why), "by_distance": by_distance(judged, c.distance)}
+                            "misses": _miss_summary([j[1:] for j in judged if j[1] != "hit"]),
+                            "by_distance": by_distance([j[:2] for j in judged], c.distance)}
     if images:
         import imageio.v2 as imageio
         for path in (video, sheet):

@@ -44,11 +44,12 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
         raise ValueError(f"not a policy source: {source}")
     folder = resolve_policy(source.policy)
     meta = read_meta(folder)
+    has_starts = bool(meta["config"]["env"].get("transitions"))
     begins_with_switch = source.switched_in if source.switched_in is not None else not meta["clip"]["loop"]
-    if source.switched_in and not meta["config"]["env"].get("transitions"):
+    if source.switched_in and not has_starts:
         raise ValueError(f"transition source {source.policy!r}: switched_in, but the policy was trained "
                          "without transition starts to start it from")
-    switched_in = depth > 0 and begins_with_switch and bool(meta["config"]["env"].get("transitions"))
+    switched_in = depth > 0 and begins_with_switch and has_starts
     # Episodes of `seconds`: a state in the last FALL_MARGIN_S is kept unchecked. Running a
     # margin past the end to check those too drops the kick's states it would fall from a
     # cycle later, which the walk, taking over there, still has to learn. Tried once: the
