@@ -125,7 +125,6 @@ class PolicyNode(Node):
         self.latency_steps: list[int] = []     # the step each latency is for
         self.parse_times: list[float] = []     # BobState -> SkillState
         self.act_times: list[float] = []       # the skill manager and the skill's controller
-        self.last_time = 0.0
         self._early = EarlyInputs(self.dt)    # selections and goals sent on a state not answered yet
         self._feet = None
         self.get_logger().info(f"controller {self.controller.name}")
@@ -159,7 +158,8 @@ class PolicyNode(Node):
 
     def _flush_events(self) -> None:
         for e in self.manager.pending:
-            self.pub_events.publish(event_msg(e, self.last_time, SOURCE))
+            # Stamped with the state being answered (0 before the first).
+            self.pub_events.publish(event_msg(e, self._early.answered or 0.0, SOURCE))
         self.manager.pending = []
 
     def on_select(self, msg: SkillSelect) -> None:
@@ -212,7 +212,6 @@ class PolicyNode(Node):
                 for m in self._early.due(s.time):
                     self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
                 self.parse_times.append(time.perf_counter() - start)
-                self.last_time = s.time
                 started = time.perf_counter()
                 result = self.manager.step(s)
                 self.act_times.append(time.perf_counter() - started)
