@@ -10,7 +10,7 @@ its placed reference strikes next; a stand-in: on its reference limb's path), wa
 for the hit or the timeout and the switch back, walk on. A fall ends the episode
 (the simulator resets and the manager starts on the initial skill again) and is
 charged to the last switch before it. Reported per switch (from -> to): how many,
-falls within `--settle` s; per strike skill: targets, hits, hit rate.
+falls within `--settle` s and how long after the switch each came; per strike skill: targets, hits, hit rate.
 """
 from __future__ import annotations
 
@@ -96,19 +96,21 @@ def evaluate_switches(policy_set: str = "strike", strikes: int = 20, walk_s: flo
     last = None
     for t, e in loop.events:
         if e.type == EventType.SKILL_CHANGED:
-            switches.append({"from": last, "to": e.detail, "at": t, "fell": False})
+            switches.append({"from": last, "to": e.detail, "at": t, "fell": None})
             last = e.detail
         elif e.type == EventType.FALL and switches and t - switches[-1]["at"] <= settle:
-            switches[-1]["fell"] = True
+            switches[-1]["fell"] = t - switches[-1]["at"]
         elif e.type == EventType.RESET:
             last = None
-    pairs: dict = defaultdict(lambda: {"switches": 0, "falls": 0})
+    pairs: dict = defaultdict(lambda: {"switches": 0, "falls": 0, "fell_after_s": []})
     for s in switches:
         if s["from"] is None:
             continue
         p = pairs[f"{s['from']} -> {s['to']}"]
         p["switches"] += 1
-        p["falls"] += int(s["fell"])
+        if s["fell"] is not None:       # when: a fall at once is the handover's, a late one the new skill's
+            p["falls"] += 1
+            p["fell_after_s"].append(round(s["fell"], 2))
     falls = sum(1 for _, e in loop.events if e.type == EventType.FALL)
     return {
         "policy_set": pset.name, "controllers": {k: r.controller for k, r in loop.resolved.items()},

@@ -327,6 +327,7 @@ def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):
     assert there["switches"] == back["switches"] == 2
     # Stand-ins carry their root and track their reference: a target on its path is hit.
     assert r["strikes"]["spinkick"]["hits"] >= 1 and r["falls"] == 0
+    assert there["fell_after_s"] == back["fell_after_s"] == []
 
 
 def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_state():
