@@ -135,7 +135,8 @@ class PolicyNode(Node):
         from bob_sim.world import WorldConfig
 
         from .skill_controllers import load_skills
-        from .skills import SkillManager, load_policy_set
+        from .policy_sets import load_policy_set
+        from .skills import SkillManager
 
         pset = load_policy_set(self.get_parameter("policy_set").value)
         controllers, resolved, problems = load_skills(pset, self.dt, log=self.get_logger().info)

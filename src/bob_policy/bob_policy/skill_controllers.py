@@ -31,7 +31,8 @@ from bob_sim.placement import Placement
 
 from .checkpoint import read_meta
 from .policy import LoadedPolicy
-from .skills import FEET, PolicySet, PolicySetError, SkillState, StrikeInput, resolve_skill
+from .policy_sets import PolicySet, PolicySetError, resolve_skill
+from .skills import FEET, SkillState, StrikeInput
 
 STRIKE_OBS = 4      # StrikeTask.obs_size: target (3) in the heading frame, hit flag
 

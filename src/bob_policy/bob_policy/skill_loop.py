@@ -15,7 +15,8 @@ from bob_sim.simulator import BobSimulator
 from bob_sim.tasks import EventType, GoalType
 
 from .skill_controllers import load_skills
-from .skills import PolicySet, SkillManager, SkillState
+from .policy_sets import PolicySet
+from .skills import SkillManager, SkillState
 
 FEET = ("right_foot", "left_foot")
 

@@ -29,7 +29,7 @@ from bob_sim.strike_points import next_strike_cycle, strike_frame
 from bob_sim.tasks import EventType
 
 from .skill_loop import SkillLoop
-from .skills import load_policy_set
+from .policy_sets import load_policy_set
 
 
 def _target(loop: SkillLoop, skill: str, rng: np.random.Generator) -> Optional[np.ndarray]:

@@ -8,8 +8,8 @@ import yaml
 
 from bob_policy.skill_controllers import PolicySkill, load_skills
 from bob_policy.skill_loop import SkillLoop
-from bob_policy.skills import (PolicySet, PolicySetError, SelectionError, SkillSpec, SkillState, StrikeInput,
-                               load_policy_set, parse_selection, resolve_skill)
+from bob_policy.policy_sets import PolicySet, PolicySetError, SkillSpec, load_policy_set, resolve_skill
+from bob_policy.skills import SelectionError, SkillState, StrikeInput, parse_selection
 from bob_sim.envs.rotations import heading
 from bob_sim.placement import Placement
 from bob_sim.strike_points import next_strike

@@ -126,7 +126,7 @@ IMITATION = App(
 
 def _strike_plan(policy_set: str, initial: str) -> str:
     """The initial skill's reference clip, resolved as the policy node will resolve it."""
-    from bob_policy.skills import PolicySetError, load_policy_set, resolve_skill
+    from bob_policy.policy_sets import PolicySetError, load_policy_set, resolve_skill
     pset = load_policy_set(policy_set)
     resolved = {}
     for spec in pset.skills:

@@ -1,4 +1,4 @@
-# The strike app's skills (format: bob_policy.skills.PolicySet; README "The strike app").
+# The strike app's skills (format: bob_policy.policy_sets.PolicySet; README "The strike app").
 # Skills are listed in index order (SkillSelect.index, one_hot). Each `use` lists what may
 # drive the skill, best first: a shipped policy (src/bob_policy/policies/<name>/) or a
 # checkpoint folder, or `clip_tracking:<clip>`, the stand-in while the policy is not trained
