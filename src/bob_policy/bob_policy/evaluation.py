@@ -1,13 +1,17 @@
 """`./bob eval POLICY`: deterministic episodes, measured the way DESIGN.md defines.
 
 Episode k starts on reference frame round(k * F / N) (evenly spread phases, so the
-N episodes differ but every run is the same; a one-shot strike clip spreads them
-over the frames at least 0.5 s before its strike), the policy acts with its mean,
+N episodes differ but every run is the same), the policy acts with its mean,
 and each episode runs `--seconds` or until Bob falls. Reported: tracking error
 in cm (root-relative and global, mean over frames and bodies while alive),
 survival (episodes without a fall), cycles completed, and for a strike policy
 the hit rate over every target whose strike moment came (a looping clip gets a
-new target each cycle; a target left by a fall counts as missed); written as JSON (and into
+new target each cycle; a target left by a fall counts as missed). A strike policy's
+episodes start on the frames at least 0.5 s before its strike (F: those frames), so
+that every target is shown at least that early, the first as each later one
+(a kick's next target appears 0.67 s before its strike): a target that appears as
+the kick is already under way says nothing about the policy; `--all-phases`
+spreads a looping strike clip's starts over its whole cycle, as for imitation. Written as JSON (and into
 the checkpoint's metadata with --record), optionally a video of episode 0.
 """
 from __future__ import annotations
@@ -27,14 +31,14 @@ from .policy import LoadedPolicy, policy_env_config
 
 
 def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Optional[Path] = None,
-             sheet: Optional[Path] = None) -> dict:
+             sheet: Optional[Path] = None, all_phases: bool = False) -> dict:
     meta = read_meta(folder)
     env = ImitationEnv(policy_env_config(meta, num_envs=episodes, episode_start_s=seconds + 1,
                                          episode_end_s=seconds + 1))
     policy = LoadedPolicy(folder, env.num_obs, list(env.layout.joint_names))
     span = env.ref.num_frames
-    if env.strike is not None and not env.ref.loop:
-        span = env.strike.latest_start() + 1     # a one-shot strike: every episode meets its target
+    if env.strike is not None and not (env.ref.loop and all_phases):
+        span = env.strike.latest_start() + 1     # every episode's first target shown >= 0.5 s ahead
     frames = np.round(np.arange(episodes) * span / episodes).astype(int) % max(env.ref.num_frames - 1, 1)
     obs = env.reset_at(frames)
     steps = int(round(seconds / env.world.control_dt))
@@ -88,6 +92,7 @@ def evaluate(folder: Path, episodes: int = 20, seconds: float = 20.0, video: Opt
         "survival": {"episodes_without_fall": survived, "rate": survived / episodes,
                      "fall_times_s": [None if np.isnan(f) else round(float(f), 2) for f in fell_at]},
         "cycles_per_episode": round(float(n_cycles), 2),
+        "start_frames": [int(f) for f in frames],
     }
     if env.strike is not None:
         c = env.strike.cfg
@@ -171,11 +176,14 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--video", type=Path, default=None, help="episode 0 as a video (mp4)")
     parser.add_argument("--sheet", type=Path, default=None, help="six frames of episode 0 as one picture (png)")
+    parser.add_argument("--all-phases", action="store_true",
+                        help="a looping strike clip: start episodes over its whole cycle, not only >= 0.5 s "
+                             "before a strike (its first target may then come too late to strike)")
     parser.add_argument("--json", type=Path, default=None, help="write the metrics here too")
     parser.add_argument("--record", action="store_true", help="store the metrics in the checkpoint's policy.json")
     args = parser.parse_args(argv)
     try:
-        result = evaluate(args.policy, args.episodes, args.seconds, args.video, args.sheet)
+        result = evaluate(args.policy, args.episodes, args.seconds, args.video, args.sheet, args.all_phases)
     except (CheckpointError, ValueError) as exc:
         print(f"bob eval: {exc}", file=sys.stderr)
         return 2

@@ -196,6 +196,10 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     for kind in ("wide", "slow", "touched", "fell"):
         assert sum(b[kind] for b in bands) == m[kind]
     assert result == evaluate(folder, episodes=6, seconds=2.6)      # deterministic, targets included
+    # Every episode starts at least 0.5 s before its first strike (frame 22 at 30 Hz), so
+    # its first target is shown as early as the later ones; --all-phases: the whole cycle.
+    assert max(result["start_frames"]) <= 22 - 15
+    assert max(evaluate(folder, episodes=6, seconds=0.5, all_phases=True)["start_frames"]) > 22
 
 
 def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys):
