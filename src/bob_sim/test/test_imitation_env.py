@@ -173,6 +173,31 @@ def test_a_reach_counts_a_slow_touch_that_a_strike_does_not():
         ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 1, "strike": {"kind": "grab"}}))
 
 
+def test_the_limbs_surface_reaching_the_target_counts_as_the_simulator_counts_it():
+    """The simulator's goal monitor measures surface distance (mj_geomDistance): the
+    training task must too, or a foot would have to reach 3-5 cm deeper in training."""
+    import mujoco
+    env = ImitationEnv(ImitationConfig.from_dict({
+        "clip": "deepmimic/punch", "num_envs": 1,
+        "strike": {"kind": "reach", "limb": "right_hand", "bodies": ["right_hand"], "radius": 0.2,
+                   "forbidden": []}}))
+    try:
+        env.reset_at(np.zeros(1, dtype=int))
+        model = env.world.model
+        data = mujoco.MjData(model)
+        mujoco.mj_setState(model, data, env.world.state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(model, data)
+        geom = next(g for g in range(model.ngeom) if model.geom_bodyid[g] == model.body("right_hand").id)
+        thick = model.geom_size[geom][0]
+        # The hand capsule's centre 0.22 m from the target centre: its surface is inside the
+        # 0.2 m sphere, its centre line is not.
+        env.strike.target[0] = data.geom_xpos[geom] + np.array([0.2 + thick / 2, 0.0, 0.0])
+        _, _, _, info = env.step(np.zeros((1, 28)))
+        assert info["hit"][0]
+    finally:
+        env.close()
+
+
 def test_a_target_the_torso_touches_first_fails_and_pays_nothing():
     env = ImitationEnv(ImitationConfig.from_dict({
         "clip": "deepmimic/punch", "num_envs": 1, "strike": {"limb": "right_hand", "bodies": ["right_hand"]}}))

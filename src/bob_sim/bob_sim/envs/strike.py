@@ -8,15 +8,16 @@ looping clip's target is replaced `respawn_after_s` after the strike it was for,
 hit or missed, so a long episode trains (and an evaluation counts) one target per
 cycle rather than one per episode. The policy sees the target in its heading
 frame and whether it has been hit, so it learns to bend the motion to where the
-target is. A hit: a point of the named limb inside the
-target sphere while that point moves toward the centre at `min_speed` or
-more (the original rule: thigh, shin or foot for a kick, at >= 1.5 m/s); the
+target is. A hit: the surface of the named limb's bodies reaching the target
+sphere while it moves toward the centre at `min_speed` or more (the original
+rule: thigh, shin or foot for a kick, at >= 1.5 m/s), judged as the simulator
+judges it (surface distance, bob_sim.tasks.GoalMonitor); the
 pelvis, torso or head touching it first fails it (also the original rule, and
 the simulator's: a policy must not learn to barge into its target). The reach
 variant (`kind: reach`) is the same task without the speed rule: the limb has to
 get to the target, not through it. Task
-reward (DeepMimic's strike): exp(-scale * d^2) of the closest limb point before
-the hit, 1 after it, 0 once the target is missed (until it is replaced).
+reward (DeepMimic's strike): exp(-scale * d^2) of the limb's closest surface
+distance to the sphere before the hit, 1 after it, 0 once the target is missed (until it is replaced).
 
 Training may draw its targets from an easier distribution first
 (`TargetCurriculum`): a *level* from 0 (the curriculum's own ranges, e.g. the
@@ -115,7 +116,7 @@ class StrikeTask:
             raise ValueError(f"env.strike.kind: {cfg.kind!r}; expected 'strike' or 'reach'")
         self.cfg, self.rng, self.n, self.ref = cfg, rng, num_envs, ref
         self.min_speed = cfg.min_speed if cfg.kind == "strike" else -np.inf
-        self.point_body, self.point_local, _ = _limb_points(model, layout, cfg.bodies)
+        self.point_body, self.point_local, self.point_thick = _limb_points(model, layout, cfg.bodies)
         self.forbidden_body, self.forbidden_local, self.forbidden_thick = _limb_points(model, layout, cfg.forbidden)
         limb = layout.body_names.index(cfg.limb)
         speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
@@ -250,7 +251,8 @@ class StrikeTask:
         control step's S physics steps: hits are judged at every physics step, since a
         kicking foot crosses a 20 cm target in one control step. A hit is any limb
         point inside the sphere moving toward its centre at `min_speed` or more, the
-        point's own velocity (body velocity plus rotation); a forbidden body touching
+        point's own velocity (body velocity plus rotation), its surface (the geom's
+        half-thickness around the sampled centre line) counting; a forbidden body touching
         the target first fails it: both as the simulator's goal monitor judges them.
         A target unhit `miss_after_s` after its moment (missed, or a one-shot clip
         started after its strike) pays nothing until it is replaced: with a target per
@@ -308,11 +310,14 @@ class StrikeTask:
         return np.linalg.norm(to_target, axis=-1), to_target, arm
 
     def _points(self, body_pos, body_quat, body_linvel, body_angvel):
-        """(N, ..., P) distance of every limb point to the target centre, and the
-        point's speed toward the centre."""
+        """(N, ..., P) distance from every limb point's surface (its geom's half-thickness
+        around the sampled centre line) to the target centre, and the point's speed
+        toward the centre. The surface, as the simulator's goal monitor measures: a
+        centre-line point would have to get 4-6 cm deeper into the sphere than the
+        simulator asks of a foot or shin."""
         dist, to_target, arm = self._distances(body_pos, body_quat, self.point_body, self.point_local)
         vel = body_linvel[..., self.point_body, :] + cross(body_angvel[..., self.point_body, :], arm)
-        return dist, (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
+        return dist - self.point_thick, (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
         rel = rotate_yaw(-heading(root_quat), self.target - root_pos)
