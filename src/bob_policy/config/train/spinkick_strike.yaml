@@ -52,7 +52,7 @@ ppo:
   gamma: 0.95               # the source's, so its value function still fits; the task reward is dense
   lam: 0.95
   learning_rate: 1.0e-4     # fine-tuning: the KL schedule moves it from here
-  desired_kl: 0.01
+  desired_kl: 0.02          # twice rsl_rl's default: the KL schedule then runs the rate at 3-8e-5, not 2-3e-5 (shipped from 11.22 M)
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]
   init_std: 0.4             # unused under --init: the source's exploration noise carries over
