@@ -26,8 +26,9 @@ from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim.envs.observations import ObservationBuilder
 from bob_sim.envs.reference import ReferenceTrack
-from bob_sim.envs.strike import StrikeTask
+from bob_sim.envs.strike import StrikeConfig, StrikeTask, place_targets
 from bob_sim.placement import Placement
+from bob_sim.strike_points import strike_frame
 
 from .checkpoint import read_meta
 from .policy import LoadedPolicy
@@ -90,6 +91,30 @@ class PolicySkill(ReferenceSkill):
         self.name = f"policy:{meta.get('name', folder)}"
         self._layout = layout
         self._placed: tuple = (None, self.obs)
+        if self.takes_strike:
+            self._strike = StrikeConfig.from_dict(self.strike_config)
+            self._strike_k = strike_frame(self.track, layout.body_names.index(self._strike.limb))
+            self._respawn = int(round(self._strike.respawn_after_s / dt))
+
+    def idle_target(self, held: Optional[tuple], frame: int, root_pos: np.ndarray,
+                    root_quat: np.ndarray) -> tuple[np.ndarray, int]:
+        """(target, absolute frame of its strike) that a strike policy with no goal is
+        shown on absolute reference `frame`: `held` until training would replace it (a
+        looping clip: `respawn_after_s` after its strike), then the target training
+        would draw for the next strike, in the middle of its distribution. Training only
+        ever showed the policy a target, so a kick run with none, as after a
+        /skill_select alone, was a state it had not met and fell from (5 of 12 such
+        kicks, against 2 of 67 with a goal)."""
+        if held is not None and (not self.track.loop or frame <= held[1] + self._respawn):
+            return held
+        n, k = self.track.num_frames, self._strike_k
+        i = frame % n if self.track.loop else frame
+        at = frame - i + k + (n if self.track.loop and i > k else 0) if self.track.loop else k
+        c = self._strike
+        target = place_targets(self.track, np.array([at]), np.array([frame]), np.asarray(root_pos, float)[None],
+                               np.asarray(root_quat, float)[None], c.bearing, np.array([np.mean(c.distance)]),
+                               np.zeros(1), np.array([np.mean(c.height)]))[0]
+        return target, at
 
     def _builder(self, placement: Placement) -> ObservationBuilder:
         """The observation builder on the track as placed: rebuilt once per placement,

@@ -42,7 +42,6 @@ import numpy as np
 
 from bob_sim.envs.matching import FrameMatcher, local_bodies
 from bob_sim.envs.reference import ReferenceTrack
-from bob_sim.envs.rotations import quat_rotate
 from bob_sim.placement import Placement
 from bob_sim.strike_points import strike_frame
 from bob_sim.tasks import Event, EventType, Goal, GoalType
@@ -111,6 +110,10 @@ class SkillController(Protocol):
     def index(self, frame: int) -> int: ...
 
     def act(self, s: SkillState, frame: int, placement: Placement, strike: Optional[StrikeInput]) -> np.ndarray: ...
+
+    # Strike controllers only (takes_strike): the target shown while no goal is open.
+    def idle_target(self, held: Optional[tuple], frame: int, root_pos: np.ndarray,
+                    root_quat: np.ndarray) -> tuple[np.ndarray, int]: ...
 
 
 @dataclass(frozen=True)
@@ -210,7 +213,8 @@ class SkillManager:
         self.goal_from = 0.0
         self.goal_skill: Optional[str] = None
         self.hit = False
-        self.last_target: Optional[np.ndarray] = None
+        # A strike policy's target while no goal is open (PolicySkill.idle_target): (target, strike frame).
+        self.idle: Optional[tuple] = None
         self.fallen_at: Optional[float] = None    # when the simulator last reported a fall
 
     # -- inputs ------------------------------------------------------------------------
@@ -268,6 +272,9 @@ class SkillManager:
 
     def _end_goal(self) -> None:
         was = self.goal_skill
+        if self.goal is not None and math.isfinite(self.last_time):
+            # Shown as hit from now until training would replace it, then the idle targets.
+            self.idle = (np.asarray(self.goal.position, float), self.frame(self.last_time))
         self.goal, self.goal_skill = None, None
         if self.set.return_after_strike and was is not None and self.wanted == was:
             self._want(self.initial)
@@ -422,6 +429,7 @@ class SkillManager:
         # A simulator in root_mode `skill` starts with the root carried.
         held = self.reference is None or self.reference.hold_root
         result.events.append(Event(EventType.SKILL_CHANGED, self.current))
+        self.idle = None
         result.reference = ReferenceChange(s.episode, s.step, s.time, self.current, r.controller, r.stand_in,
                                            r.clip, self.placement, hold_root=r.kind == "clip_tracking",
                                            respawn=respawn)
@@ -429,14 +437,12 @@ class SkillManager:
         self.reference = result.reference
 
     def _strike_input(self, s: SkillState) -> StrikeInput:
-        """The target and hit flag a strike policy sees. With no goal for its limb it sees
-        the state after a hit (flag 1, the last target), where training's task reward is
-        already 1 and only the imitation is left to do."""
+        """The target and hit flag a strike policy sees: its goal's, or with no goal for
+        its limb the target training would show it now (PolicySkill.idle_target), hit
+        once its strike moment has passed, as after a hit in training."""
         limb = self.set.skill(self.current).strike
         if self.goal is not None and self.goal.limb == limb and s.time >= self.goal_from - 1e-9:
-            self.last_target = self.goal.position
             return StrikeInput(self.goal.position, self.hit)
-        if self.last_target is None:
-            fwd = quat_rotate(s.root_quat, np.array([1.0, 0.0, 0.0]))
-            self.last_target = np.array([s.root_pos[0] + 0.6 * fwd[0], s.root_pos[1] + 0.6 * fwd[1], 1.35])
-        return StrikeInput(self.last_target, True)
+        frame = self.frame(s.time)
+        self.idle = self.controllers[self.current].idle_target(self.idle, frame, s.root_pos, s.root_quat)
+        return StrikeInput(self.idle[0], frame >= self.idle[1])

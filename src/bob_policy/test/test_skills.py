@@ -259,6 +259,36 @@ def test_a_strike_policy_sees_and_acts_as_in_training(strike_policy):
         skill.observe(s, frame, p, None)
 
 
+def test_a_strike_policy_with_no_goal_is_shown_the_target_training_would_show(strike_policy):
+    """No goal open (a kick selected by /skill_select alone): the target training would
+    draw for the next strike, in the middle of its distribution, kept until training
+    would replace it; training never showed the policy no target at all."""
+    from bob_description.model import load_bob
+    from bob_sim.envs.rotations import heading
+    folder, env = strike_policy
+    model, layout, _ = load_bob()
+    skill = PolicySkill(folder, model, layout, DT)
+    env.reset_at(np.array([0]))
+    cur = env.bob_state()
+    root_pos, root_quat = cur["root_pos"][0], cur["root_quat"][0]
+    target, at = skill.idle_target(None, 0, root_pos, root_quat)
+    k, n, ref = env.strike.strike_frame, env.ref.num_frames, env.ref
+    assert at == k
+    # Bob stands on the reference: the target is 0.6 m (the middle of 0.45-0.75) from
+    # where the reference pelvis will be at the strike, on the bearing, 1.35 m high.
+    anchor = root_pos + (ref.root_pos[k] - ref.root_pos[0])
+    off = target[:2] - anchor[:2]
+    assert np.linalg.norm(off) == pytest.approx(0.6) and target[2] == pytest.approx(1.35)
+    turn = np.arctan2(off[1], off[0]) - heading(ref.root_quat[0]) - 2.64
+    assert np.cos(turn) == pytest.approx(1.0)
+    # The training env's own (random) target sits around the same spot.
+    assert 0.45 <= np.linalg.norm(env.strike.target[0, :2] - anchor[:2]) <= 0.75
+    # Kept until training would replace it (respawn_after_s after the strike), then the next strike's.
+    respawn = env.strike.respawn_frames
+    assert skill.idle_target((target, at), k + respawn, root_pos, root_quat)[1] == k
+    assert skill.idle_target((target, at), k + respawn + 1, root_pos, root_quat)[1] == k + n
+
+
 def test_a_policy_that_does_not_load_is_passed_over_with_the_reason(strike_policy, tmp_path):
     import shutil
     folder, _ = strike_policy

@@ -109,6 +109,25 @@ def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.
     return np.array(body_idx, dtype=int), np.array(local, dtype=float).reshape(-1, 3), np.array(thick, dtype=float)
 
 
+def place_targets(ref, strike: np.ndarray, now: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray,
+                  bearing: float, distance: np.ndarray, turn_by: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """(N, 3) targets for the reference's strikes at absolute frames `strike`, placed at
+    absolute frames `now` with Bob's root at `root_pos`, `root_quat`: `distance` from
+    where the reference pelvis will be then, carried onto Bob, toward the cycle-start
+    heading plus `bearing` plus `turn_by`, at `height`. Bob drifts from the clip's path
+    over the cycles (half a metre and more of global error), and the original work's
+    targets are placed relative to the character, not to the clip. The one geometry
+    of training's targets and of the skill manager's (bob_policy.skills)."""
+    k, _ = ref.index(strike)
+    i, _ = ref.index(now)
+    ref_root = ref.root_pos[i] + ref.offset(now)
+    turn = heading(root_quat) - heading(ref.root_quat[i])
+    anchor = root_pos + rotate_yaw(turn, ref.root_pos[k] + ref.offset(strike) - ref_root)
+    yaw = heading(ref.root_quat[np.zeros_like(k)]) + turn + bearing + turn_by
+    return np.stack([anchor[:, 0] + distance * np.cos(yaw), anchor[:, 1] + distance * np.sin(yaw),
+                     np.broadcast_to(height, distance.shape)], axis=1)
+
+
 class StrikeTask:
     def __init__(self, cfg: StrikeConfig, model: mujoco.MjModel, layout, num_envs: int, rng: np.random.Generator,
                  ref):
@@ -218,23 +237,13 @@ class StrikeTask:
     def _draw(self, idx: np.ndarray, strike: np.ndarray, now: np.ndarray, root_pos: np.ndarray,
               root_quat: np.ndarray) -> None:
         """Targets for the reference's strike at absolute frame `strike`, drawn relative
-        to Bob: where the reference pelvis will be then, and its heading, as seen from
-        the reference's root `now`, carried onto Bob's root. Bob drifts from the clip's
-        path over the cycles (half a metre and more of global error), and the original
-        work's targets are placed relative to the character, not to the clip."""
-        c, ref = self.cfg, self.ref
-        k, _ = ref.index(strike)
-        i, _ = ref.index(now)
-        ref_root = ref.root_pos[i] + ref.offset(now)
-        turn = heading(root_quat) - heading(ref.root_quat[i])
-        anchor = root_pos + rotate_yaw(turn, ref.root_pos[k] + ref.offset(strike) - ref_root)
-        cycle_start = ref.root_quat[np.zeros_like(k)]
+        to Bob (place_targets) from the current level's distribution."""
+        c = self.cfg
         distance, angle = self.distribution()
-        yaw = heading(cycle_start) + turn + c.bearing + self.rng.uniform(-angle, angle, size=idx.size)
+        turn_by = self.rng.uniform(-angle, angle, size=idx.size)
         dist = self.rng.uniform(*distance, size=idx.size)
-        self.target[idx, 0] = anchor[:, 0] + dist * np.cos(yaw)
-        self.target[idx, 1] = anchor[:, 1] + dist * np.sin(yaw)
-        self.target[idx, 2] = self.rng.uniform(*c.height, size=idx.size)
+        height = self.rng.uniform(*c.height, size=idx.size)
+        self.target[idx] = place_targets(self.ref, strike, now, root_pos, root_quat, c.bearing, dist, turn_by, height)
         for name, now_ in (("closest", self.closest), ("fastest_inside", self.fastest_inside),
                            ("failed", self.failed), ("drawn", self.drawn), ("drawn_level", self.drawn_level)):
             self.previous[name][idx] = now_[idx]
