@@ -16,10 +16,10 @@ skills:
   - name: walk
     use: [walk, clip_tracking:deepmimic/walk]
   - name: spinkick
-    # The trained spinkick_strike is not yet good enough to run here: 0.60 hits over 104
-    # targets (./bob eval), 40 of 67 in the app, and the walk falls after 34 of 64 of its
-    # handovers (./bob eval-switches). Until it is, the stand-in runs; `strike_trained`
-    # is this set with it.
+    # The trained spinkick_strike hits 0.90 of its targets on its own (./bob eval), but the
+    # walk falls after 39 of 67 of its handovers, and it hits 42 of 67 in the app
+    # (./bob eval-switches). Until the walk takes it over, the stand-in runs here;
+    # `strike_trained` is this set with it.
     use: [clip_tracking:deepmimic/spinkick]
     strike: right_foot        # takes strike goals for this limb (TaskGoal.limb)
     # Left near its cycle boundary (the original work switches skills there), on the
