@@ -108,8 +108,10 @@ class PolicySkill(ReferenceSkill):
         if held is not None and (not self.track.loop or frame <= held[1] + self._respawn):
             return held
         n, k = self.track.num_frames, self._strike_k
-        i = frame % n if self.track.loop else frame
-        at = frame - i + k + (n if self.track.loop and i > k else 0) if self.track.loop else k
+        at = k                                   # a one-shot clip: its one strike
+        if self.track.loop:                      # the next strike at or after `frame`
+            i = frame % n
+            at = frame - i + k + (n if i > k else 0)
         c = self._strike
         target = place_targets(self.track, np.array([at]), np.array([frame]), np.asarray(root_pos, float)[None],
                                np.asarray(root_quat, float)[None], c.bearing, np.array([np.mean(c.distance)]),

@@ -47,6 +47,7 @@ from bob_sim.strike_points import strike_frame
 from bob_sim.tasks import Event, EventType, Goal, GoalType
 
 from .policy_sets import PolicySet, SkillSpec
+
 FEET = ("right_foot", "left_foot")      # the order of SkillState.foot_contact and of planted-foot labels
 
 
