@@ -17,7 +17,8 @@ the simulator's: a policy must not learn to barge into its target). The reach
 variant (`kind: reach`) is the same task without the speed rule: the limb has to
 get to the target, not through it. Task
 reward (DeepMimic's strike): exp(-scale * d^2) of the limb's closest surface
-distance to the sphere before the hit, 1 after it, 0 once the target is missed (until it is replaced).
+distance to the sphere before the hit, 1 after it, 0 once the target is missed
+(until it is replaced).
 
 Training may draw its targets from an easier distribution first
 (`TargetCurriculum`): a *level* from 0 (the curriculum's own ranges, e.g. the
@@ -322,7 +323,7 @@ class StrikeTask:
         """(N, ..., P) distance from every limb point's surface (its geom's half-thickness
         around the sampled centre line) to the target centre, and the point's speed
         toward the centre. The surface, as the simulator's goal monitor measures: a
-        centre-line point would have to get 4-6 cm deeper into the sphere than the
+        centre-line point would have to get 3-5 cm deeper into the sphere than the
         simulator asks of a foot or shin."""
         dist, to_target, arm = self._distances(body_pos, body_quat, self.point_body, self.point_local)
         vel = body_linvel[..., self.point_body, :] + cross(body_angvel[..., self.point_body, :], arm)
