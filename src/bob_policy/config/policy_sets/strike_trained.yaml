@@ -1,5 +1,6 @@
 # The strike app's skills with every trained policy, the kick's included (see strike.yaml:
-# it is not yet good enough to be the default). Everything else is strike.yaml's.
+# the walk does not yet take over from it well enough for it to be the default).
+# Everything else is strike.yaml's.
 extends: strike
 name: strike_trained
 skills:
