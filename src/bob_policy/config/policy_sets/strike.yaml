@@ -17,7 +17,7 @@ skills:
     use: [walk, clip_tracking:deepmimic/walk]
   - name: spinkick
     # The trained spinkick_strike hits 0.90 of its targets on its own (./bob eval), but the
-    # walk falls after 39 of 67 of its handovers, and it hits 42 of 67 in the app
+    # walk falls after 28 of 67 of its handovers, and it hits 35 of 67 in the app
     # (./bob eval-switches). Until the walk takes it over, the stand-in runs here;
     # `strike_trained` is this set with it.
     use: [clip_tracking:deepmimic/spinkick]
