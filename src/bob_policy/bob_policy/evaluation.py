@@ -11,8 +11,9 @@ episodes start on the frames at least 0.5 s before its strike (F: those frames),
 that every target is shown at least that early, the first as each later one
 (a kick's next target appears 0.67 s before its strike): a target that appears as
 the kick is already under way says nothing about the policy; `--all-phases`
-spreads a looping strike clip's starts over its whole cycle, as for imitation. Written as JSON (and into
-the checkpoint's metadata with --record), optionally a video of episode 0.
+spreads a looping strike clip's starts over its whole cycle, as for imitation.
+Written as JSON (and into the checkpoint's metadata with --record), optionally a
+video of episode 0.
 """
 from __future__ import annotations
 

@@ -26,9 +26,8 @@ from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim.envs.observations import ObservationBuilder
 from bob_sim.envs.reference import ReferenceTrack
-from bob_sim.envs.strike import StrikeConfig, StrikeTask, place_targets
+from bob_sim.envs.strike import StrikeConfig, StrikeTask, limb_strike_frame, next_strike, place_targets
 from bob_sim.placement import Placement
-from bob_sim.strike_points import strike_frame
 
 from .checkpoint import read_meta
 from .policy import LoadedPolicy
@@ -93,7 +92,7 @@ class PolicySkill(ReferenceSkill):
         self._placed: tuple = (None, self.obs)
         if self.takes_strike:
             self._strike = StrikeConfig.from_dict(self.strike_config)
-            self._strike_k = strike_frame(self.track, layout.body_names.index(self._strike.limb))
+            self._strike_k = limb_strike_frame(self._strike, self.track, layout)
             self._respawn = int(round(self._strike.respawn_after_s / dt))
 
     def idle_target(self, held: Optional[tuple], frame: int, root_pos: np.ndarray,
@@ -107,11 +106,7 @@ class PolicySkill(ReferenceSkill):
         kicks, against 2 of 67 with a goal)."""
         if held is not None and (not self.track.loop or frame <= held[1] + self._respawn):
             return held
-        n, k = self.track.num_frames, self._strike_k
-        at = k                                   # a one-shot clip: its one strike
-        if self.track.loop:                      # the next strike at or after `frame`
-            i = frame % n
-            at = frame - i + k + (n if i > k else 0)
+        at = int(next_strike(self.track, np.array([frame]), self._strike_k)[0])
         c = self._strike
         target = place_targets(self.track, np.array([at]), np.array([frame]), np.asarray(root_pos, float)[None],
                                np.asarray(root_quat, float)[None], c.bearing, np.array([np.mean(c.distance)]),

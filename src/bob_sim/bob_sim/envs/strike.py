@@ -110,6 +110,25 @@ def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.
     return np.array(body_idx, dtype=int), np.array(local, dtype=float).reshape(-1, 3), np.array(thick, dtype=float)
 
 
+def limb_strike_frame(cfg: StrikeConfig, ref, layout) -> int:
+    """The frame of the cycle a strike task's targets are for: the config's, or where
+    the limb moves fastest."""
+    if cfg.strike_frame >= 0:
+        return cfg.strike_frame
+    limb = layout.body_names.index(cfg.limb)
+    speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
+    return int(np.argmax(speed[:ref.num_frames]))
+
+
+def next_strike(ref, frames: np.ndarray, strike_frame: int) -> np.ndarray:
+    """Absolute frame of the reference's next strike (at `strike_frame` of its cycle) at
+    or after absolute `frames`; a one-shot clip's one strike."""
+    if not ref.loop:
+        return np.full_like(frames, strike_frame)
+    i, _ = ref.index(frames)
+    return frames - i + strike_frame + np.where(i > strike_frame, ref.num_frames, 0)
+
+
 def place_targets(ref, strike: np.ndarray, now: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray,
                   bearing: float, distance: np.ndarray, turn_by: np.ndarray, height: np.ndarray) -> np.ndarray:
     """(N, 3) targets for the reference's strikes at absolute frames `strike`, placed at
@@ -138,9 +157,7 @@ class StrikeTask:
         self.min_speed = cfg.min_speed if cfg.kind == "strike" else -np.inf
         self.point_body, self.point_local, self.point_thick = _limb_points(model, layout, cfg.bodies)
         self.forbidden_body, self.forbidden_local, self.forbidden_thick = _limb_points(model, layout, cfg.forbidden)
-        limb = layout.body_names.index(cfg.limb)
-        speed = np.linalg.norm(np.diff(ref.body_pos[:, limb], axis=0), axis=1)
-        self.strike_frame = int(np.argmax(speed[:ref.num_frames])) if cfg.strike_frame < 0 else cfg.strike_frame
+        self.strike_frame = limb_strike_frame(cfg, ref, layout)
         self.respawn_frames = int(round(cfg.respawn_after_s / ref.dt))
         self.miss_frames = int(round(cfg.miss_after_s / ref.dt))
         self.target = np.zeros((num_envs, 3))
@@ -203,13 +220,7 @@ class StrikeTask:
         """New targets for worlds `idx` that (re)start on reference `frames` (Bob's root
         there: `root_pos`, `root_quat`, one row per world of idx): at the next strike of
         the reference from there."""
-        ref = self.ref
-        i, _ = ref.index(frames)
-        if ref.loop:
-            strike = frames - i + self.strike_frame + np.where(i > self.strike_frame, ref.num_frames, 0)
-        else:
-            strike = np.full_like(frames, self.strike_frame)
-        self._draw(idx, strike, frames, root_pos, root_quat)
+        self._draw(idx, next_strike(self.ref, frames, self.strike_frame), frames, root_pos, root_quat)
 
     def advance(self, frames: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
         """After a step to absolute reference `frames`, Bob's root at `root_pos`,
