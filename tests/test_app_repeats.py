@@ -1,10 +1,12 @@
 """Lock-step runs of the strike app repeat exactly. The shipped `strike` set (the trained
-walk and punch in full physics, the kick's stand-in with its root carried) runs twice on
-a script with selections by name and one-hot, goals on the reference and one for now;
+walk, kick and punch in full physics) runs twice on a script with selections by name and
+one-hot, goals on the reference and one for now (Bob falls once and is put back on his
+feet on the way: a respawn and the switch it brings share a stamp);
 the two bags hold the same run, message for message on every topic (bob_sim.bag_diff).
 Each pair of messages whose order topics do not keep (a skill change's reference and the
 command after it, a goal and the script's StepDone, a selection and the state it was
-sent on) once made such runs part, under some timings only: a pass here is a sample, and
+sent on, a goal and the first state the simulator watches it in) once made such runs
+part, under some timings only: a pass here is a sample, and
 tests/test_sim_node_loop.py and the EarlyInputs test in bob_policy pin each fix."""
 import yaml
 from bob_interfaces.msg import TaskEvent

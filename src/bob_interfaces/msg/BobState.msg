@@ -22,3 +22,5 @@ bool[] body_ground_contact                     # per body: touching the floor no
 geometry_msgs/Point com                        # whole-body centre of mass, m
 geometry_msgs/Vector3 com_velocity             # m/s
 bool fallen                                    # a body other than the feet touches the floor, or the pelvis is too low
+string goal_id                                 # the task goal the simulator watches in this step ("": none); a
+                                               # policy answers with that goal in view, never a step early or late

@@ -54,7 +54,7 @@ def record_handover_states(source: TransitionSource, episodes: int = 64, seed: i
     # margin past the end to check those too drops the kick's states it would fall from a
     # cycle later, which the walk, taking over there, still has to learn. Tried once: the
     # walk trained on 2.4 M samples more with it fell after 50 of 65 kick handovers, 34
-    # of 64 before (./bob eval-switches, strike_trained, seeds 0-2; not separated from
+    # of 64 before (./bob eval-switches, the set with the trained kick, seeds 0-2; not separated from
     # the extra training).
     overrides = dict(num_envs=episodes, seed=seed, episode_start_s=source.seconds, episode_end_s=source.seconds)
     if switched_in:

@@ -86,6 +86,50 @@ class EarlyInputs:
         return out
 
 
+class TaskSync:
+    """A state answered only with the task it names in view. The simulator says in each
+    state which goal it watches (BobState.goal_id); the goal's own message (from the
+    script or a user) and the event that ends it (HIT, TIMEOUT, FAILED) come on other
+    topics, which keep no order with /bob/state: a strike policy would see a target one
+    step early or late from run to run, and a lock-step run would not repeat. So a
+    state waits here, for at most MAX_WAIT_S of wall-clock time, for
+      - the TaskGoal it names, if this node has not had it yet;
+      - the end event of the goal this node pursues, once a state no longer names it
+        (after one that did)."""
+
+    MAX_WAIT_S = 0.5
+    LATE = "the task the simulator reports did not reach this node in time; answering without it"
+
+    def __init__(self):
+        self.seen: set[str] = set()         # ids of the TaskGoals received
+        self.watched: set[str] = set()      # ids a state has named
+        self.held = None                    # the state waiting
+        self._since: Optional[tuple[tuple, float]] = None    # (what is waited for, wall-clock) since when
+
+    def wait_for(self, goal_id: str, pursued: Optional[str]) -> str:
+        """"" to answer the state now, "goal" or "end" to wait, "late" to answer anyway."""
+        why = ""
+        if goal_id and goal_id not in self.seen:
+            why = "goal"
+        elif pursued and pursued in self.watched and goal_id != pursued:
+            why = "end"
+        if not why:
+            self._since = None
+            if goal_id:
+                self.watched.add(goal_id)
+            return ""
+        now = time.monotonic()
+        key = (why, goal_id if why == "goal" else pursued)
+        if self._since is None or self._since[0] != key:
+            self._since = (key, now)      # (in real time, later states wait for the same thing)
+        if now - self._since[1] > self.MAX_WAIT_S:
+            self._since = None
+            self.seen.add(goal_id)
+            self.watched.discard(pursued)
+            return "late"
+        return why
+
+
 class PolicyNode(Node):
     def __init__(self):
         super().__init__("bob_policy")
@@ -126,6 +170,7 @@ class PolicyNode(Node):
         self.parse_times: list[float] = []     # BobState -> SkillState
         self.act_times: list[float] = []       # the skill manager and the skill's controller
         self._early = EarlyInputs(self.dt)    # selections and goals sent on a state not answered yet
+        self._task = TaskSync()               # a state waits for the goal messages it names
         self._feet = None
         self.get_logger().info(f"controller {self.controller.name}")
 
@@ -176,8 +221,10 @@ class PolicyNode(Node):
         self._flush_events()
 
     def on_goal(self, msg: TaskGoal) -> None:
+        self._task.seen.add(msg.id)
         if not self._early.hold(stamp_to_sec(msg.header.stamp), msg):
             self._goal(msg)
+        self._answer_held()
 
     def _goal(self, msg: TaskGoal) -> None:
         if msg.header.frame_id not in ("", "world"):
@@ -192,6 +239,12 @@ class PolicyNode(Node):
     def on_event(self, msg: TaskEvent) -> None:
         if msg.source != SOURCE:
             self.manager.on_event(msg.type, msg.goal_id, msg.source)
+            self._answer_held()
+
+    def _answer_held(self) -> None:
+        if self._task.held is not None:
+            held, self._task.held = self._task.held, None
+            self.on_state(held)
 
     def _publish_reference(self, r) -> None:
         p = r.placement
@@ -209,6 +262,13 @@ class PolicyNode(Node):
         after_reference = False
         try:
             if self.manager is not None:
+                goal = self.manager.goal
+                why = self._task.wait_for(msg.goal_id, goal.id if goal is not None else None)
+                if why == "late":
+                    self.get_logger().warning(f"step {msg.step}: {TaskSync.LATE}")
+                elif why:
+                    self._task.held = msg
+                    return
                 s = self.skill_state(msg)
                 for m in self._early.due(s.time):
                     self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
@@ -254,7 +314,8 @@ class PolicyNode(Node):
         feet = np.array([bool(contact[i]) for i in self._feet[1]]) if len(contact) == self._feet[0] else np.zeros(2, bool)
         return SkillState(episode=msg.episode, step=msg.step, time=o.time, root_pos=o.root_pos,
                           root_quat=o.root_quat, root_lin_vel=o.root_lin_vel, root_ang_vel=o.root_ang_vel,
-                          joint_pos=o.joint_pos, joint_vel=o.joint_vel, body_pos=o.body_pos, foot_contact=feet)
+                          joint_pos=o.joint_pos, joint_vel=o.joint_vel, body_pos=o.body_pos, foot_contact=feet,
+                          goal_id=msg.goal_id)
 
     def statistics(self) -> dict:
         return {"controller": self.controller.name, "commands": len(self.latencies),

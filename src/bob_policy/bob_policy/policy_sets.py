@@ -33,6 +33,16 @@ class SkillSpec:
     strike: str = ""              # limb of the strike goals it takes ("" none)
     frames: Optional[tuple[int, int]] = None   # reference frames a switch may start on (default: see match_window)
     leave_frames: Optional[tuple[int, int]] = None  # [first, end): the frames (of a cycle) it may be left on
+    # m/s: ... and only while Bob's root velocity is this close to his reference's (each in
+    # its own heading frame), for at most switch.max_hold s: a skill off its reference
+    # hands the next one a state it was not trained to take over (default: any).
+    leave_speed_error: Optional[float] = None
+    # m: once Bob's pelvis is this far (horizontally) from where the running reference's
+    # is, the reference is placed on him again at a planted foot, its phase kept. For a
+    # skill with no goal of its own (the walk), where its reference lies is only where
+    # the last switch put it; a walk that lags it after a handover would otherwise
+    # chase it (default: never).
+    resync_drift: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -41,6 +51,11 @@ class SwitchConfig:
     max_wait: float = 1.0         # ... at most this many simulated seconds
     foot_tolerance: float = 0.05  # m: Bob's foot this close in height to the reference's planted foot is down
     velocity_weight: float = 0.1  # s: weight of the root velocity (m/s) against body positions (m) in the match
+    max_hold: float = 5.0         # s: a skill's leave_speed_error holds a wanted switch at most this long
+    # Between two skills neither of which is the initial one, go through the initial one
+    # (the policies learned their handovers from it, not from each other) ...
+    via_initial: bool = False
+    min_run: float = 0.0          # ... and let a skill run this many s before it is left
 
 
 @dataclass(frozen=True)
@@ -73,7 +88,7 @@ class PolicySet:
         for i, s in enumerate(d.get("skills") or []):
             if not isinstance(s, dict) or not s.get("name") or not s.get("use"):
                 raise PolicySetError(f"{where}: skill {i} needs a name and a `use` list")
-            extra = set(s) - {"name", "use", "strike", "frames", "leave_frames"}
+            extra = set(s) - {"name", "use", "strike", "frames", "leave_frames", "leave_speed_error", "resync_drift"}
             if extra:
                 raise PolicySetError(f"{where}: skill {s['name']!r}: unknown keys {sorted(extra)}")
             use = (s["use"],) if isinstance(s["use"], str) else tuple(str(u) for u in s["use"])
@@ -84,7 +99,9 @@ class PolicySet:
             if leave is not None and (len(leave) != 2 or not 0 <= leave[0] < leave[1]):
                 raise PolicySetError(f"{where}: skill {s['name']!r}: leave_frames must be [first, end) "
                                      "with first < end")
-            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames, leave))
+            speed = _positive(s, "leave_speed_error", "a speed in m/s", where)
+            drift = _positive(s, "resync_drift", "a distance in m", where)
+            skills.append(SkillSpec(str(s["name"]), use, str(s.get("strike") or ""), frames, leave, speed, drift))
         if not skills:
             raise PolicySetError(f"{where}: no skills")
         names = [s.name for s in skills]
@@ -97,7 +114,7 @@ class PolicySet:
         extra = set(sw) - set(SwitchConfig.__dataclass_fields__)
         if extra:
             raise PolicySetError(f"{where}: switch: unknown keys {sorted(extra)}")
-        switch = SwitchConfig(**{k: type(getattr(SwitchConfig, k))(v) for k, v in sw.items()})
+        switch = SwitchConfig(**{k: _switch_value(k, v, where) for k, v in sw.items()})
         try:
             recover = float(d.get("recover_after_fall") or 0.0)
         except (TypeError, ValueError):
@@ -107,6 +124,35 @@ class PolicySet:
                                  f"got {d.get('recover_after_fall')!r}")
         return cls(str(d.get("name") or Path(source).stem), initial, tuple(skills),
                    bool(d.get("return_after_strike", True)), switch, source, recover)
+
+
+def _switch_value(key: str, value, where: str):
+    """A `switch:` setting as its field's type (a flag must be a YAML boolean)."""
+    kind = type(getattr(SwitchConfig, key))
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise PolicySetError(f"{where}: switch: {key} must be true or false, got {value!r}")
+        return value
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and number >= 0):
+        raise PolicySetError(f"{where}: switch: {key} must be a number >= 0, got {value!r}")
+    return number
+
+
+def _positive(skill: dict, key: str, what: str, where: str) -> Optional[float]:
+    """A skill's optional positive number, or a PolicySetError that says which."""
+    if skill.get(key) is None:
+        return None
+    try:
+        value = float(skill[key])
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise PolicySetError(f"{where}: skill {skill['name']!r}: {key} must be {what} > 0, got {skill[key]!r}")
+    return value
 
 
 def policy_sets_dir() -> Path:

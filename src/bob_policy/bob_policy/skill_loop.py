@@ -45,7 +45,7 @@ class SkillLoop:
     def state(self) -> SkillState:
         s = self.sim.state()
         return SkillState(s.episode, s.step, s.time, s.root_pos, s.root_quat, s.root_lin_vel, s.root_ang_vel,
-                          s.joint_pos, s.joint_vel, s.body_pos, s.body_contact[self.feet])
+                          s.joint_pos, s.joint_vel, s.body_pos, s.body_contact[self.feet], s.goal_id)
 
     def goal(self, limb: str, position, goal_id: str = "g1", min_speed: float = 0.0, timeout: float = 0.0):
         """A strike goal, as /task_goal brings it to both nodes; the reason if refused."""
@@ -58,28 +58,33 @@ class SkillLoop:
         """Step for `seconds`, or until `until()` is true (then returns True)."""
         for _ in range(int(round(seconds / self.dt))):
             self.last_state = self.state()
-            r = self.manager.step(self.last_state)
-            self.events += [(self.sim.time, e) for e in r.events]
-            self.log += r.log
-            if r.reference is not None:
-                self.references.append(r.reference)
-                held = self.sim.root_mode == "reference"
-                self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
-                self.sim.set_root_mode("reference" if r.reference.hold_root else "free")
-                if r.respawn:
-                    self.events.append((self.sim.time, self.sim.respawn(r.reference.skill)))
-                elif held and not r.reference.hold_root:
-                    self.sim.place_on_reference()
+            r = self._take(self.manager.step(self.last_state))
             if r.handover or r.respawn:
-                # As the policy node does: the command is for the state Bob was handed over in.
+                # As the policy node does: the command is for the state Bob was handed over in,
+                # and what the manager does on it (a switch still wanted) counts as on any other.
                 self.handovers.append(self.sim.time)
-                r.targets = self.manager.step(self.state()).targets
+                r = self._take(self.manager.step(self.state()), first=False)
             for e in self.sim.step(r.targets):
                 self.events.append((self.sim.time, e))
                 self.manager.on_event(e.type, e.goal_id, "bob_sim")
             if until is not None and until():
                 return True
         return False
+
+    def _take(self, r, first: bool = True):
+        """A manager step's events, log and reference, as the simulator node takes them."""
+        self.events += [(self.sim.time, e) for e in r.events]
+        self.log += r.log
+        if r.reference is not None:
+            self.references.append(r.reference)
+            held = self.sim.root_mode == "reference"
+            self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
+            self.sim.set_root_mode("reference" if r.reference.hold_root else "free")
+            if r.respawn and first:
+                self.events.append((self.sim.time, self.sim.respawn(r.reference.skill)))
+            elif held and not r.reference.hold_root and first:
+                self.sim.place_on_reference()
+        return r
 
     def skills(self) -> list[str]:
         return [e.detail for _, e in self.events if e.type == EventType.SKILL_CHANGED]

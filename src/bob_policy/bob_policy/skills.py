@@ -8,7 +8,9 @@ How a switch happens, and why. The manager switches at a safe moment and
 phase-matched, rather than blending PD targets:
   - a skill may say it is not to be left before a frame of its reference
     (`leave_frames`: a one-shot punch finishes and recovers before Bob walks on; a
-    spinkick is left near its cycle boundary, not landing from the spin);
+    spinkick is left near its cycle boundary, not landing from the spin), and only
+    while Bob moves as its reference does (`leave_speed_error`: a kick that has
+    stumbled hands the walk a state it falls from; it kicks one more cycle instead);
   - it waits until a foot is planted: planted in the running skill's reference
     now (the clip's own contact labels) and down for Bob too (touching the floor,
     or within `foot_tolerance` of the reference foot's height), or at most
@@ -35,13 +37,14 @@ references while it lasts.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Protocol, Sequence
 
 import numpy as np
 
 from bob_sim.envs.matching import FrameMatcher, local_bodies
 from bob_sim.envs.reference import ReferenceTrack
+from bob_sim.envs.rotations import heading, rotate_yaw
 from bob_sim.placement import Placement
 from bob_sim.strike_points import strike_frame
 from bob_sim.tasks import Event, EventType, Goal, GoalType
@@ -93,6 +96,9 @@ class SkillState:
     joint_vel: np.ndarray
     body_pos: np.ndarray          # (B, 3)
     foot_contact: np.ndarray      # (2,) bool: FEET touching the floor
+    # The goal the simulator watches in this step ("" none; None: not known, and a goal
+    # is in view from its stamp on).
+    goal_id: Optional[str] = None
 
 
 @dataclass(frozen=True)
@@ -206,7 +212,9 @@ class SkillManager:
         self.feet = [list(body_names).index(f) for f in FEET]
         self.current: Optional[str] = None
         self.wanted = initial
-        self.wanted_since = 0.0
+        self.wanted_since = 0.0                   # when the wait for a planted foot began
+        self.wanted_at = 0.0                      # when the switch to `wanted` was asked for
+        self.started_at = 0.0                     # when the running skill started
         self.placement = Placement()
         self.reference: Optional[ReferenceChange] = None      # the last one announced
         self.episode, self.last_step, self.last_time = None, -1, -math.inf
@@ -226,7 +234,7 @@ class SkillManager:
     def _want(self, skill: str, now: Optional[float] = None) -> None:
         if skill != self.wanted:
             self.wanted = skill
-            self.wanted_since = self.last_time if now is None else now
+            self.wanted_since = self.wanted_at = self.last_time if now is None else now
 
     def select(self, name: str = "", index: int = -1, one_hot: Sequence[float] = ()) -> Optional[str]:
         """A /skill_select message; returns the reason when it is refused."""
@@ -308,7 +316,9 @@ class SkillManager:
         else:
             self._maybe_return(s)
             if self.wanted != self.current and self._safe(s):
-                self._switch(self.wanted, s, result)
+                self._switch(self._next_skill(), s, result)
+            elif self._drifted(s):
+                self._resync(s, result)
         self.episode, self.last_step, self.last_time = s.episode, s.step, s.time
         c = self.controllers[self.current]
         strike = self._strike_input(s) if c.takes_strike else None
@@ -340,8 +350,22 @@ class SkillManager:
         down = np.asarray(s.foot_contact, bool) | (np.abs(bob_z - ref_z) <= self.set.switch.foot_tolerance)
         return bool(np.any(planted & down))
 
+    def _next_skill(self) -> str:
+        """The skill to switch to now: the wanted one, or on the way to it the initial
+        one (`switch.via_initial`: a kick handed straight to the punch, which learned to
+        take over from the walk only, gives it a state it has never seen)."""
+        if self.set.switch.via_initial and self.initial not in (self.current, self.wanted):
+            return self.initial
+        return self.wanted
+
     def _safe(self, s: SkillState) -> bool:
         sw = self.set.switch
+        if self.fallen_at is not None and self.set.recover_after_fall > 0:
+            return False            # Bob lies fallen: the wanted skill follows his recovery
+        if s.time - self.started_at < sw.min_run - 1e-9:
+            # The skill has only just taken over (from a handover it is still recovering from).
+            self.wanted_since = s.time
+            return False
         leave = self.set.skill(self.current).leave_frames
         if leave is not None:
             c = self.controllers[self.current]
@@ -353,7 +377,23 @@ class SkillManager:
                 # hold it, and let the wait for a planted foot (and max_wait) start there.
                 self.wanted_since = s.time
                 return False
+        if not self._on_reference(s):
+            self.wanted_since = s.time
+            return False
         return (not sw.planted_foot) or s.time - self.wanted_since >= sw.max_wait - 1e-9 or self._planted(s)
+
+    def _on_reference(self, s: SkillState) -> bool:
+        """Bob's root moves as the running reference's does, within the skill's
+        `leave_speed_error` (velocities in each one's heading frame, so where the
+        reference is placed does not matter), or the switch has waited `max_hold` s."""
+        tol = self.set.skill(self.current).leave_speed_error
+        if tol is None or s.time - self.wanted_at >= self.set.switch.max_hold - 1e-9:
+            return True
+        c = self.controllers[self.current]
+        i = c.index(self.frame(s.time))
+        ref = rotate_yaw(-heading(c.track.root_quat[i]), c.track.root_lin_vel[i])
+        bob = rotate_yaw(-heading(np.asarray(s.root_quat, float)), np.asarray(s.root_lin_vel, float))
+        return bool(np.linalg.norm(bob - ref) <= tol)
 
     def _recovery_due(self, s: SkillState) -> bool:
         wait = self.set.recover_after_fall
@@ -373,7 +413,7 @@ class SkillManager:
                           f"on skill {skill!r}, reference frame {frame}")
         self.fallen_at = None
         self.current = skill
-        self.wanted_since = s.time
+        self.wanted_since = self.wanted_at = s.time
         self._announce(s, result, respawn=True)
 
     def _start_episode(self, s: SkillState, result: StepResult) -> None:
@@ -393,7 +433,7 @@ class SkillManager:
             self._announce(s, result)
         else:
             self._switch(self.initial, s, result)
-        self.wanted_since = s.time      # a switch still wanted waits from the episode's start
+        self.wanted_since = self.wanted_at = s.time      # a switch still wanted waits from the episode's start
 
     def _same_reference(self, a: Optional[str], b: str) -> bool:
         if a is None:
@@ -422,11 +462,37 @@ class SkillManager:
         self.current = skill
         self._announce(s, result)
 
+    def _drifted(self, s: SkillState) -> bool:
+        """Bob's pelvis is more than the skill's `resync_drift` from its reference's
+        (horizontally), a foot planted, his root his own (a carried one cannot drift)."""
+        tol = self.set.skill(self.current).resync_drift
+        if tol is None or self.reference is None or self.reference.hold_root:
+            return False
+        c, f = self.controllers[self.current], self.frame(s.time)
+        i = c.index(f)
+        ref = self.placement.point_to_world(c.track.root_pos[i] + c.track.offset(np.array([f]))[0])
+        return bool(np.linalg.norm((np.asarray(s.root_pos, float) - ref)[:2]) > tol) and self._planted(s)
+
+    def _resync(self, s: SkillState, result: StepResult) -> None:
+        """The running reference placed on Bob again (same heading, same spot), its phase
+        kept: a /bob/reference message, but no SKILL_CHANGED, since the skill goes on."""
+        c, f = self.controllers[self.current], self.frame(s.time)
+        i = c.index(f)
+        t = c.track
+        self.placement = Placement.aligning(t.root_pos[i] + t.offset(np.array([f]))[0], t.root_quat[i],
+                                            s.root_pos, s.root_quat, f * self.dt, s.time)
+        result.log.append(f"skill {self.current!r}: reference placed on Bob again at t={s.time:.2f} s "
+                          f"(frame {f}; he was more than {self.set.skill(self.current).resync_drift} m from it)")
+        result.reference = replace(self.reference, episode=s.episode, step=s.step, time=s.time,
+                                   placement=self.placement, respawn=False)
+        self.reference = result.reference
+
     def _announce(self, s: SkillState, result: StepResult, respawn: bool = False) -> None:
         """SKILL_CHANGED and the new reference. A clip-tracking controller has no balance
         of its own: the simulator carries its root (hold_root; see sim_node's root_mode
         `skill` for how a trained skill takes over from one)."""
         r = self.resolved[self.current]
+        self.started_at = s.time
         # A simulator in root_mode `skill` starts with the root carried.
         held = self.reference is None or self.reference.hold_root
         result.events.append(Event(EventType.SKILL_CHANGED, self.current))
@@ -437,12 +503,19 @@ class SkillManager:
         result.handover = held and not result.reference.hold_root
         self.reference = result.reference
 
+    def _in_view(self, s: SkillState) -> bool:
+        """The goal is in the strike policy's view: from the step the simulator watches it
+        (the state says), or where the state does not say, from its stamp."""
+        if s.goal_id is not None and self.goal.id:
+            return s.goal_id == self.goal.id
+        return s.time >= self.goal_from - 1e-9
+
     def _strike_input(self, s: SkillState) -> StrikeInput:
         """The target and hit flag a strike policy sees: its goal's, or with no goal for
         its limb the target training would show it now (PolicySkill.idle_target), hit
         once its strike moment has passed, as after a hit in training."""
         limb = self.set.skill(self.current).strike
-        if self.goal is not None and self.goal.limb == limb and s.time >= self.goal_from - 1e-9:
+        if self.goal is not None and self.goal.limb == limb and self._in_view(s):
             return StrikeInput(self.goal.position, self.hit)
         frame = self.frame(s.time)
         self.idle = self.controllers[self.current].idle_target(self.idle, frame, s.root_pos, s.root_quat)

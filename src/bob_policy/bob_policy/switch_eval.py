@@ -6,11 +6,13 @@ skill manager and the simulator core in one process (bob_policy.skill_loop, the
 nodes' contract without ROS), in full physics, and repeats: walk for a while, send a
 strike goal for a random strike skill, once that skill runs place its target (a
 trained strike policy: drawn from the distribution it was trained on, around where
-its placed reference strikes next; a stand-in: on its reference limb's path), wait
+its placed reference strikes next moved by Bob's drift off it, since training drew
+them around Bob; a stand-in: on its reference limb's path), wait
 for the hit or the timeout and the switch back, walk on. A fall ends the episode
 (the simulator resets and the manager starts on the initial skill again) and is
 charged to the last switch before it. Reported per switch (from -> to): how many,
-falls within `--settle` s and how long after the switch each came; per strike skill: targets, hits, hit rate.
+falls within `--settle` s and how long after the switch each came; falls by the skill
+running then (`falls_in`, later ones included); per strike skill: targets, hits, hit rate.
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ from typing import Optional
 import numpy as np
 
 from bob_sim.envs.rotations import heading
-from bob_sim.strike_points import next_strike_cycle, strike_frame
+from bob_sim.strike_points import drift, next_strike_cycle, strike_frame
 from bob_sim.tasks import EventType
 
 from .skill_loop import SkillLoop
@@ -44,9 +46,11 @@ def _target(loop: SkillLoop, skill: str, rng: np.random.Generator) -> Optional[n
     meta = getattr(c, "meta", None) or {}
     dist = (meta.get("config", {}).get("env", {}) or {}).get("strike")
     k, cycle = strike_frame(track, body), strike[1]
+    # Around Bob, as training drew them: the reference's strike moved by his drift off it.
+    shift = drift(track, placement, loop.sim.time, loop.sim.state().root_pos)
     if not dist:                                 # a stand-in: where its reference limb will be
-        return placement.point_to_world(track.body_pos[k, body] + cycle * track.cycle_offset)
-    anchor = placement.point_to_world(track.root_pos[k] + cycle * track.cycle_offset)
+        return placement.point_to_world(track.body_pos[k, body] + cycle * track.cycle_offset) + shift
+    anchor = placement.point_to_world(track.root_pos[k] + cycle * track.cycle_offset) + shift
     yaw = heading(track.root_quat[0]) + placement.yaw + dist["bearing"] + rng.uniform(-dist["angle"], dist["angle"])
     d = rng.uniform(*dist["distance"])
     return np.array([anchor[0] + d * np.cos(yaw), anchor[1] + d * np.sin(yaw), rng.uniform(*dist["height"])])
@@ -84,7 +88,10 @@ def evaluate_switches(policy_set: str = "strike", strikes: int = 20, walk_s: flo
             outcome = EventType(ended[0].type).name.lower() if ended else "open"
             targets[skill] += 1
             hits[skill] += outcome == "hit"
+        # Back to the initial skill, which walks its while from the switch on: a skill held
+        # until it may be left (leave_frames, leave_speed_error) does not shorten it.
         loop.manager.select(pset.initial)
+        loop.run(pset.switch.max_hold + 2.0, until=lambda: loop.manager.current == pset.initial)
         loop.run(walk_s + 1.0)
         if any(e.type == EventType.FALL for _, e in loop.events[episode_start:]):
             simulated += loop.sim.time
@@ -94,12 +101,15 @@ def evaluate_switches(policy_set: str = "strike", strikes: int = 20, walk_s: flo
     # Switches from the SKILL_CHANGED events; falls charged to the last switch before them.
     switches: list = []
     last = None
+    running: dict = defaultdict(int)        # falls by the skill running when Bob fell
     for t, e in loop.events:
         if e.type == EventType.SKILL_CHANGED:
             switches.append({"from": last, "to": e.detail, "at": t, "fell": None})
             last = e.detail
-        elif e.type == EventType.FALL and switches and t - switches[-1]["at"] <= settle:
-            switches[-1]["fell"] = t - switches[-1]["at"]
+        elif e.type == EventType.FALL:
+            running[last] += 1
+            if switches and t - switches[-1]["at"] <= settle:
+                switches[-1]["fell"] = t - switches[-1]["at"]
         elif e.type == EventType.RESET:
             last = None
     pairs: dict = defaultdict(lambda: {"switches": 0, "falls": 0, "fell_after_s": []})
@@ -117,6 +127,7 @@ def evaluate_switches(policy_set: str = "strike", strikes: int = 20, walk_s: flo
         "stand_ins": [k for k, r in loop.resolved.items() if r.kind == "clip_tracking"],
         "seed": seed, "simulated_s": round(simulated + loop.sim.time, 2), "falls": falls,
         "switches": dict(pairs), "falls_within_s": settle,
+        "falls_in": {str(k): v for k, v in running.items()},
         "strikes": {k: {"targets": targets[k], "hits": hits[k], "hit_rate": hits[k] / targets[k] if targets[k] else None}
                     for k in strikers},
     }

@@ -1,6 +1,7 @@
 """Skills at run time, ROS-free: policy sets, selections, the skill manager driving the
 simulator core, and the strike policy's observation against the training env's."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -27,7 +28,7 @@ STAND_INS = {
     ]}
 
 
-@pytest.mark.parametrize("name", ["strike", "strike_trained"])
+@pytest.mark.parametrize("name", ["strike", "strike_kick_stand_in"])
 def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
     pset = load_policy_set(name)
     assert pset.names[:2] == ["walk", "spinkick"] and pset.initial == "walk"
@@ -48,6 +49,8 @@ def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
     ({"switch": {"max_wiat": 1}}, "switch: unknown keys"),
     ({"recover_after_fall": -1}, "recover_after_fall must be"),
     ({"recover_after_fall": "soon"}, "recover_after_fall must be"),
+    ({"skills": [{"name": "a", "use": ["x"], "leave_speed_error": 0}]}, "leave_speed_error must be a speed"),
+    ({"skills": [{"name": "a", "use": ["x"], "resync_drift": "far"}]}, "resync_drift must be a distance"),
 ])
 def test_a_bad_policy_set_says_why(change, message):
     with pytest.raises(PolicySetError, match=message):
@@ -55,9 +58,13 @@ def test_a_bad_policy_set_says_why(change, message):
 
 
 def test_a_policy_set_that_extends_another_states_only_what_differs(tmp_path):
-    base, variant = load_policy_set("strike"), load_policy_set("strike_trained")
-    assert variant.name == "strike_trained" and variant.skill("spinkick").use[0] == "spinkick_strike"
-    assert variant.skill("spinkick").leave_frames == base.skill("spinkick").leave_frames == (0, 8)
+    base, variant = load_policy_set("strike"), load_policy_set("strike_kick_stand_in")
+    assert base.skill("spinkick").use[0] == "spinkick_strike"
+    kick, base_kick = variant.skill("spinkick"), base.skill("spinkick")
+    assert variant.name == "strike_kick_stand_in" and kick.use == ("clip_tracking:deepmimic/spinkick",)
+    # A skill's keys the variant names are its own; the others are the base's.
+    assert kick.leave_frames == (0, 8) and base_kick.leave_frames == (3, 5)
+    assert (kick.strike, kick.leave_speed_error) == (base_kick.strike, base_kick.leave_speed_error) == ("right_foot", 0.3)
     assert [s for s in variant.skills if s.name != "spinkick"] == [s for s in base.skills if s.name != "spinkick"]
     assert (variant.initial, variant.switch, variant.recover_after_fall) == (base.initial, base.switch,
                                                                             base.recover_after_fall)
@@ -182,23 +189,32 @@ def test_a_fallen_bob_is_put_back_on_his_feet_and_walks_on():
     """Shoved over while walking (the shipped walk policy), Bob lies for
     `recover_after_fall` s, then the walk restarts where he lies and he walks on."""
     pset = PolicySet.from_dict({"name": "recovering", "initial": "walk", "recover_after_fall": 1.0,
-                                "skills": [{"name": "walk", "use": ["walk"]}]})
+                                "skills": [{"name": "walk", "use": ["walk"]},
+                                           {"name": "stroll", "use": ["walk"]}]})
     loop = Loop(pset)
     assert loop.resolved["walk"].kind == "policy"
     loop.run(1.0)
     loop.sim.data.qvel[loop.sim.layout.root_qvel + 1] += 6.0      # a 6 m/s shove sideways
     assert loop.run(3.0, until=lambda: any(e.type == EventType.FALL for _, e in loop.events))
     fell_at = next(t for t, e in loop.events if e.type == EventType.FALL)
+    # A skill selected while he lies is switched to only once he is back on his feet.
+    loop.manager.select("stroll")
     assert loop.run(2.0, until=lambda: any(e.type == EventType.RESPAWN for _, e in loop.events))
     back_at, back = next((t, e) for t, e in loop.events if e.type == EventType.RESPAWN)
     assert back.detail == "walk" and back_at - fell_at == pytest.approx(1.0, abs=2 * DT)
-    ref = loop.references[-1]
-    assert ref.respawn and ref.skill == "walk" and loop.skills()[-1] == "walk"
+    respawned = [r for r in loop.references if r.respawn]
+    assert len(respawned) == 1 and respawned[0].skill == "walk" and respawned[0].time == pytest.approx(back_at)
     # Put on the walk's reference where he lay: his pelvis on its root, upright, facing his heading.
     s = loop.state()
     assert np.linalg.norm(s.root_pos[:2] - np.asarray(back.position)[:2]) < 0.3
     # (one control step after he was put on it)
     assert np.linalg.norm(loop.sim.reference_pose().root_pos - s.root_pos) < 0.03 and s.root_pos[2] > 0.7
+    # The skill selected while he lay followed once he was on his feet (here at once).
+    assert loop.manager.current == "stroll" or loop.run(1.0, until=lambda: loop.manager.current == "stroll")
+    assert [t >= back_at - 1e-9 for t, e in loop.events
+            if e.type == EventType.SKILL_CHANGED and e.detail == "stroll"] == [True]
+    loop.manager.select("walk")
+    assert loop.run(1.0, until=lambda: loop.manager.current == "walk")
     falls = sum(e.type == EventType.FALL for _, e in loop.events)
     loop.run(4.0)
     assert sum(e.type == EventType.FALL for _, e in loop.events) == falls      # and walks on
@@ -347,6 +363,100 @@ def test_a_one_shot_skill_is_left_only_once_its_motion_is_done():
         PolicySet.from_dict({"name": "x", "skills": [{"name": "a", "use": ["walk"], "leave_frames": [5, 5]}]})
 
 
+class Stumbling(SkillLoop):
+    """The loop, with Bob's root velocity as the manager sees it off by `push` (m/s)."""
+    push = np.zeros(3)
+
+    def state(self) -> SkillState:
+        s = super().state()
+        return replace(s, root_lin_vel=np.asarray(s.root_lin_vel) + self.push)
+
+
+def _left_kick_on(loop) -> float:
+    """The kick's reference frame (within its cycle) on the step the walk took over."""
+    kick = [r for r in loop.references if r.skill == "spinkick"][-1]
+    frame = round((loop.last_state.time - kick.time + kick.placement.clip_time_at(kick.time)) / DT)
+    return frame % loop.controllers["spinkick"].track.num_frames
+
+
+def test_a_skill_off_its_reference_is_held_until_bob_moves_as_it_does_at_most_max_hold():
+    pset = PolicySet.from_dict({
+        "name": "kicking", "initial": "walk", "switch": {"max_hold": 3.0},
+        "skills": [{"name": "walk", "use": ["clip_tracking:deepmimic/walk"]},
+                   {"name": "spinkick", "use": ["clip_tracking:deepmimic/spinkick"], "strike": "right_foot",
+                    "leave_frames": [3, 5], "leave_speed_error": 0.3}]})
+    loop = Stumbling(pset)
+
+    def kick_then_ask_for_walk(push) -> float:
+        loop.manager.select("spinkick")
+        assert loop.run(2.0, until=lambda: loop.manager.current == "spinkick")
+        loop.push = np.asarray(push, float)
+        loop.manager.select("walk")
+        return loop.last_state.time
+
+    # Moving as its reference does (a stand-in's carried root), the kick is left on its window.
+    kick_then_ask_for_walk([0.0, 0.0, 0.0])
+    assert loop.run(1.5, until=lambda: loop.manager.current == "walk")
+    assert 3 <= _left_kick_on(loop) < 5
+    # 1 m/s off its reference: held over its leave window, cycle after cycle ...
+    kick_then_ask_for_walk([1.0, 0.0, 0.0])
+    assert not loop.run(2.0, until=lambda: loop.manager.current == "walk")     # over 1.5 cycles
+    # ... until Bob moves as it does again, then on its window.
+    loop.push = np.zeros(3)
+    assert loop.run(1.5, until=lambda: loop.manager.current == "walk")
+    assert 3 <= _left_kick_on(loop) < 5
+    # Never back on it: left all the same, on its window once max_hold has passed.
+    asked = kick_then_ask_for_walk([0.0, 1.0, 0.0])
+    assert loop.run(5.0, until=lambda: loop.manager.current == "walk")
+    waited = loop.last_state.time - asked
+    assert 3.0 - DT <= waited < 3.0 + 1.3 and 3 <= _left_kick_on(loop) < 5
+
+
+def test_between_two_strike_skills_bob_walks_first_for_min_run():
+    skills = [{"name": "walk", "use": ["clip_tracking:deepmimic/walk"]},
+              {"name": "spinkick", "use": ["clip_tracking:deepmimic/spinkick"], "strike": "right_foot"},
+              {"name": "punch", "use": ["clip_tracking:deepmimic/punch"], "strike": "right_hand", "frames": [0, 16]}]
+    for via, expected in ((True, ["walk", "spinkick", "walk", "punch"]), (False, ["walk", "spinkick", "punch"])):
+        loop = Loop(PolicySet.from_dict({"name": "x", "initial": "walk", "skills": skills,
+                                         "switch": {"via_initial": via, "min_run": 0.5}}))
+        loop.manager.select("spinkick")
+        assert loop.run(2.0, until=lambda: loop.manager.current == "spinkick")
+        loop.manager.select("punch")
+        assert loop.run(3.0, until=lambda: loop.manager.current == "punch")
+        assert loop.skills() == expected
+        starts = [t for t, e in loop.events if e.type == EventType.SKILL_CHANGED]
+        assert min(b - a for a, b in zip(starts[1:], starts[2:])) >= 0.5 - 1e-6     # each ran min_run
+    with pytest.raises(PolicySetError, match="via_initial must be true or false"):
+        PolicySet.from_dict({"name": "x", "skills": skills, "switch": {"via_initial": "yes"}})
+
+
+def test_a_walk_that_drifts_off_its_reference_has_it_placed_on_him_again_phase_kept():
+    """The shipped walk, its reference 15 cm from Bob (he is moved aside): at his next
+    planted foot the reference is placed on him again, its phase unchanged, with no
+    SKILL_CHANGED (the skill goes on), and he walks on."""
+    pset = PolicySet.from_dict({"name": "walking", "initial": "walk",
+                                "skills": [{"name": "walk", "use": ["walk"], "resync_drift": 0.1}]})
+    loop = SkillLoop(pset)
+    assert loop.resolved["walk"].kind == "policy"
+    loop.run(1.0)
+    placed = len(loop.references)
+    loop.sim.data.qpos[loop.sim.layout.root_qpos + 1] += 0.15
+    before = loop.manager.placement
+    assert loop.run(1.0, until=lambda: len(loop.references) > placed)
+    ref, s = loop.references[-1], loop.last_state
+    assert ref.skill == "walk" and not ref.respawn and loop.skills()[-1] == "walk"
+    assert not [e for t, e in loop.events if e.type == EventType.SKILL_CHANGED and t > 0.5]
+    track = loop.controllers["walk"].track
+    frame = loop.manager.frame(s.time)
+    assert ref.placement.clip_time_at(s.time) == pytest.approx(before.clip_time_at(s.time))
+    i = frame % track.num_frames
+    root = ref.placement.point_to_world(track.root_pos[i] + track.offset(np.array([frame]))[0])
+    assert np.linalg.norm((root - s.root_pos)[:2]) < 1e-6
+    assert abs(heading(ref.placement.quat_to_world(track.root_quat[i])) - heading(s.root_quat)) < 1e-6
+    loop.run(3.0)
+    assert not any(e.type == EventType.FALL for _, e in loop.events) and loop.state().root_pos[2] > 0.7
+
+
 def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):
     from bob_policy.switch_eval import evaluate_switches
     path = tmp_path / "stand_ins.yaml"
@@ -391,3 +501,24 @@ def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_
     early.answered = 20 * DT
     assert early.hold(21 * DT, "skipped")
     assert early.due(23 * DT) == ["skipped"]
+
+
+def test_a_state_waits_for_the_goal_it_names_and_for_the_end_of_the_goal_it_no_longer_names(monkeypatch):
+    from bob_policy import policy_node
+    from bob_policy.policy_node import TaskSync
+    clock = [100.0]
+    monkeypatch.setattr(policy_node.time, "monotonic", lambda: clock[0])
+    sync = TaskSync()
+    assert sync.wait_for("", None) == ""                     # no goal anywhere
+    assert sync.wait_for("kick1", None) == "goal"            # the simulator has it, this node not yet
+    sync.seen.add("kick1")
+    assert sync.wait_for("kick1", "kick1") == ""             # now both: answered, and it is watched
+    assert sync.wait_for("", "kick1") == "end"               # the simulator ended it; its event is on its way
+    assert sync.wait_for("", None) == ""                     # the event came: the node pursues none
+    # A goal named, never received: waited for MAX_WAIT_S of wall clock, later states included.
+    assert sync.wait_for("lost", None) == "goal"
+    clock[0] += TaskSync.MAX_WAIT_S / 2
+    assert sync.wait_for("lost", None) == "goal"
+    clock[0] += TaskSync.MAX_WAIT_S
+    assert sync.wait_for("lost", None) == "late"
+    assert sync.wait_for("lost", None) == ""                 # and not again

@@ -3,7 +3,8 @@
 Lock-step runs are meant to repeat exactly, whatever the machine's load; this
 checks it from the bags alone. Per topic, the messages are compared in order,
 field by field (floats exactly); the recorder's own timestamps (wall clock) are
-not compared, nor is the order of messages across topics (topics keep none). It
+not compared, nor is the order of messages across topics (topics keep none), nor
+across the publishers of one topic at one stamp (events: by stamp, then source). It
 prints the first difference per topic (message number, its step or stamp, the
 field and both values) and exits 0 when the runs are the same, 1 when they
 differ, 2 when a bag cannot be read.
@@ -55,7 +56,17 @@ def _by_topic(path: Path) -> dict[str, list]:
     out: dict[str, list] = defaultdict(list)
     for topic, _, _, msg in read_bag(path):
         out[topic].append(msg)
+    for topic, msgs in out.items():
+        if msgs and hasattr(msgs[0], "source") and hasattr(msgs[0], "header"):
+            msgs.sort(key=_stamp_and_source)
     return out
+
+
+def _stamp_and_source(msg: Any) -> tuple:
+    """A topic with several publishers (TaskEvent: the simulator's and the policy node's)
+    keeps no order between them, even at one simulated time (a respawn and the skill
+    change it brings): compared in (stamp, source) order, each source's own kept."""
+    return msg.header.stamp.sec, msg.header.stamp.nanosec, msg.source
 
 
 def first_difference(a: list, b: list) -> Optional[str]:

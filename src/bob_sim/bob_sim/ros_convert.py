@@ -44,6 +44,7 @@ class StateMessages:
         _set(msg.com, s.com)
         _set(msg.com_velocity, s.com_vel)
         msg.fallen = bool(s.fallen)
+        msg.goal_id = s.goal_id
         return msg
 
 

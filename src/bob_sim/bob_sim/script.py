@@ -19,9 +19,12 @@ the first state at or after its time.
       - {at: 9.0, clear: true}                   # no goal
 
 Target frames: `world` (x, y, z in the world), `bob` (x forward and y left of
-Bob's pelvis heading, z above the floor), `reference` (above). The last is what
-a clip-tracking stand-in can hit (its limb follows its reference's path); a
-trained strike policy bends its motion to any target of its training distribution.
+Bob's pelvis heading, z above the floor), `reference` (above), moved by how far
+Bob's pelvis is off the reference's when it is sent (bob_sim.strike_points.drift:
+a trained policy's path drifts from its clip's, and training drew its targets
+around Bob). The last is what a clip-tracking stand-in can hit (its limb follows
+its reference's path, and it does not drift); a trained strike policy bends its
+motion to any target of its training distribution.
 A `reference` target takes effect shortly before the strike (`lead`): there a
 cycle ahead, it would stand where Bob's pelvis or torso passes first, which fails
 the goal (the strike rule's forbidden bodies). It is sent at once, stamped with

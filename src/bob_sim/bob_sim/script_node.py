@@ -24,7 +24,7 @@ from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, StepDone,
 from . import topics
 from .placement import Placement
 from .script import Script, ScriptError, target_position
-from .strike_points import next_strike
+from .strike_points import drift, next_strike
 
 
 class ScriptNode(Node):
@@ -44,6 +44,7 @@ class ScriptNode(Node):
         self.reference = None             # (track, placement) of the running skill
         self.skill = ""
         self._tracks: dict = {}
+        self._root = None                   # Bob's pelvis in the last state
         self._model = None
         self.get_logger().info(f"script {self.script.source}: {len(self.script.actions)} actions")
 
@@ -78,7 +79,10 @@ class ScriptNode(Node):
         layout = self._model[1]
         if limb not in layout.body_names:
             return None
-        return next_strike(track, placement, layout.body_names.index(limb), now, lead)
+        found = next_strike(track, placement, layout.body_names.index(limb), now, lead)
+        if found is None or self._root is None:
+            return found
+        return found[0], found[1] + drift(track, placement, now, self._root)
 
     def on_state(self, msg: BobState) -> None:
         try:
@@ -89,6 +93,8 @@ class ScriptNode(Node):
 
     def _send_due(self, msg: BobState) -> None:
         now = stamp_to_sec(msg.header.stamp)
+        p = msg.root_pose.position
+        self._root = np.array([p.x, p.y, p.z])
         for number, action in self.script.due(now, self.skill):
             if action.select is not None:
                 sel = SkillSelect(name=str(action.select.get("name", "")), index=int(action.select.get("index", -1)),

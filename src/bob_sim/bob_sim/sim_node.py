@@ -324,8 +324,6 @@ class SimNode(Node):
 
     # -- stepping --------------------------------------------------------------------
     def advance(self) -> None:
-        if self.scheduled_goal is not None and self.sim.time >= self.scheduled_goal[0] - 1e-9:
-            self._set_goal(self.scheduled_goal[1])
         events = self.sim.step(self.targets)
         self._state_serial += 1
         for e in events:
@@ -334,6 +332,11 @@ class SimNode(Node):
                 self.goal_marker = None
                 if e.type == EventType.HIT:
                     self.hit_marker = (e.position, self.sim.time)
+        # A scheduled goal due now is watched from the coming step: set before this state
+        # goes out, so the state says so (BobState.goal_id) and the policy answers it with
+        # the goal in view, however late the goal's own message reaches the policy node.
+        if self.scheduled_goal is not None and self.sim.time >= self.scheduled_goal[0] - 1e-9:
+            self._set_goal(self.scheduled_goal[1])
         self.publish_all()
         if self.duration > 0 and self.sim.time >= self.duration - 1e-9:
             self.done = True

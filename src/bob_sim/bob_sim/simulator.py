@@ -54,6 +54,7 @@ class SimState:
     com: np.ndarray            # (3,)
     com_vel: np.ndarray        # (3,)
     fallen: bool
+    goal_id: str = ""          # the task goal watched in this step ("" none)
 
 
 class BobSimulator:
@@ -268,7 +269,7 @@ class BobSimulator:
             body_pos=d.xpos[lay.body_ids].copy(), body_quat=d.xquat[lay.body_ids].copy(),
             body_lin_vel=lin, body_ang_vel=ang, body_contact=self.body_contacts(),
             com=d.subtree_com[self._pelvis].copy(), com_vel=self._com_velocity(),
-            fallen=self.fallen())
+            fallen=self.fallen(), goal_id=self.goals.goal.id if self.goals.goal is not None else "")
 
     def _com_velocity(self) -> np.ndarray:
         lay, m, d = self.layout, self.model, self.data

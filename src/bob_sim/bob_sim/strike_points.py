@@ -47,3 +47,17 @@ def next_strike(track: ReferenceTrack, placement: Placement, body: int, now: flo
     when, cycle = found
     local = track.body_pos[strike_frame(track, body), body] + cycle * track.cycle_offset
     return when, placement.point_to_world(local)
+
+
+def drift(track: ReferenceTrack, placement: Placement, now: float, root_pos) -> np.ndarray:
+    """How far (horizontally, world frame) Bob's pelvis is from the placed reference's at
+    `now`. A trained policy's path drifts from its clip's (a kick's by most of a metre
+    within seconds of a switch; only the imitation's root term pulls it back), and its
+    targets were drawn around *Bob* in training: a target on the reference's path moved
+    by this is where training would have put it. A carried stand-in's is about zero."""
+    frame = int(round(placement.clip_time_at(now) / track.dt))
+    i, _ = track.index(np.array([frame]))
+    ref = placement.point_to_world(track.root_pos[i[0]] + track.offset(np.array([frame]))[0])
+    out = np.asarray(root_pos, float) - ref
+    out[2] = 0.0
+    return out

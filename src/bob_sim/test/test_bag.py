@@ -585,3 +585,31 @@ def test_bag_diff_finds_the_first_message_where_two_runs_part(tmp_path, ts):
     diff = compare(a, other)
     assert diff["/chatter"] is None
     assert diff["/bob/command"].startswith("message 3 (step 3): positions[3]")
+
+
+def test_bag_diff_takes_two_nodes_events_at_one_stamp_in_either_order(tmp_path, ts):
+    """The simulator's RESPAWN and the policy node's SKILL_CHANGED it brings share a stamp
+    and reach the recorder in either order: the same run. Each node's own order counts."""
+    from bob_sim.bag_diff import compare
+    Event, Header, Time, Point = (ts.types[t] for t in ("bob_interfaces/msg/TaskEvent", "std_msgs/msg/Header",
+                                                         "builtin_interfaces/msg/Time", "geometry_msgs/msg/Point"))
+
+    def event(kind, source, detail, x=0.0):
+        return Event(header=Header(stamp=Time(sec=8, nanosec=666666667), frame_id=""), type=kind, source=source,
+                     goal_id="", detail=detail, position=Point(x=x, y=0.0, z=0.0), value=0.0)
+
+    def record(name, events):
+        rec = BagRecorder(tmp_path / name)
+        rec.add_topic("/bob/events", "bob_interfaces/msg/TaskEvent")
+        for i, e in enumerate(events):
+            rec.write("/bob/events", i, e)
+        rec.close()
+        return tmp_path / name
+
+    respawn, walk, kick = event(10, "bob_sim", "walk", 1.31), event(7, "bob_policy", "walk"), \
+        event(7, "bob_policy", "spinkick")
+    a = record("a", [respawn, walk, kick])
+    assert compare(a, record("b", [walk, respawn, kick]))["/bob/events"] is None
+    assert compare(a, record("c", [walk, kick, respawn]))["/bob/events"] is None
+    # One node's own two events in the other order: a different run.
+    assert compare(a, record("d", [respawn, kick, walk]))["/bob/events"] is not None

@@ -137,6 +137,17 @@ def test_strike_needs_speed_and_times_out(walk):
     assert [e.type for e in events] == [EventType.TIMEOUT]
 
 
+def test_the_state_names_the_goal_watched_in_its_step_and_none_once_it_ended():
+    sim = BobSimulator(root_mode="fixed")
+    assert sim.state().goal_id == ""
+    foot = sim.state().body_pos[sim.layout.body_names.index("right_foot")]
+    sim.set_goal(goal(GoalType.STRIKE, foot + [2.0, 0, 0], timeout=0.1))
+    assert sim.state().goal_id == "g1"
+    while not any(e.type == EventType.TIMEOUT for e in sim.step(np.zeros(28))):
+        assert sim.state().goal_id == "g1"
+    assert sim.state().goal_id == ""
+
+
 def test_torso_touching_a_strike_target_fails_it():
     sim = BobSimulator(root_mode="fixed")
     torso = sim.state().body_pos[sim.layout.body_names.index("torso")]

@@ -12,19 +12,32 @@ switch:
   max_wait: 1.0               # ... or after at most this many simulated seconds
   foot_tolerance: 0.05        # m: Bob's foot this close in height to the reference's planted foot is down
   velocity_weight: 0.1        # s: root velocity (m/s) against body positions (m) in the pose match
+  max_hold: 5.0               # s: a skill's leave_speed_error holds a wanted switch at most this long
+  # From one strike skill to another through the walk, which runs at least min_run s: each
+  # policy learned to take over from the walk, not from the others (a kick handed straight
+  # to the punch fell in the punch).
+  via_initial: true
+  min_run: 0.5
 skills:
   - name: walk
     use: [walk, clip_tracking:deepmimic/walk]
+    # A walk has no goal of its own: its reference lies where the last switch put it. Once
+    # Bob's pelvis is 10 cm off it (after a kick's spin, say), it is placed on him again,
+    # phase kept. Without this, the walk after the trained kick chased a reference it had
+    # lagged and fell seconds later (./bob eval-switches: README, The strike app).
+    resync_drift: 0.1
   - name: spinkick
-    # The trained spinkick_strike hits 0.90 of its targets on its own (./bob eval), but the
-    # walk falls after 28 of 67 of its handovers, and it hits 35 of 67 in the app
-    # (./bob eval-switches). Until the walk takes it over, the stand-in runs here;
-    # `strike_trained` is this set with it.
-    use: [clip_tracking:deepmimic/spinkick]
+    use: [spinkick_strike, clip_tracking:deepmimic/spinkick]
     strike: right_foot        # takes strike goals for this limb (TaskGoal.limb)
     # Left near its cycle boundary (the original work switches skills there), on the
-    # wind-up's planted left foot (frames 2-7), not while landing from the spin.
-    leave_frames: [0, 8]
+    # wind-up's planted left foot, not while landing from the spin: frames 3-4, where the
+    # walk takes over best (from the 15.59 M kick's states, the walk fell after 31 of 64 on
+    # frame 2, 14 on frame 3, 13 on frame 4, 54 on frames 5-7) ...
+    leave_frames: [3, 5]
+    # ... and only while Bob moves as the kick's reference does (root velocity within
+    # 0.3 m/s), or it kicks one more cycle (at most switch.max_hold s): of the states the
+    # walk fell from, most were a kick off its reference (slow, low), not a fast spin.
+    leave_speed_error: 0.3
   - name: punch
     use: [punch_strike, clip_tracking:deepmimic/punch]
     strike: right_hand

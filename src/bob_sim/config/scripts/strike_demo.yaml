@@ -1,16 +1,20 @@
 # The strike demo (`./bob demo`): 30 simulated seconds of walking, kicking and punching
 # at targets, with skill switches by name, index and one-hot, and by strike goal.
 # Format: bob_sim.script. `reference`-frame targets sit where the running skill's reference
-# strikes next (sent once that skill runs): a clip-tracking stand-in can hit them too. The
-# `bob`-frame target is ahead of Bob, as a trained strike policy's training drew them.
+# strikes next (sent once that skill runs), raised 0.2 m to the 1.3-1.4 m the trained kick
+# was trained on (the clip's foot passes at 1.14 m: a stand-in hits them too), in effect
+# 0.6 s before the strike (training shows the next target 0.67 s before it). The `bob`-frame
+# target is where the trained kick, started from the walk on its cycle's last frame (the
+# nearest to a walking pose), strikes next: 0.6 m from where his pelvis will be, at the
+# bearing training draws its targets on (from the clip: 0.77 s after the switch).
 actions:
   - {at: 2.0, select: spinkick}                       # by name
   - at: 3.0
-    strike: {id: kick1, limb: right_foot, frame: reference, skill: spinkick, lead: 0.3, timeout: 3.0}
+    strike: {id: kick1, limb: right_foot, frame: reference, skill: spinkick, position: [0, 0, 0.2], lead: 0.6, timeout: 3.0}
   # After a hit Bob goes back to walking (return_after_strike); then a switch by index ...
   - {at: 8.0, select: {index: 1}}                     # spinkick
   - at: 9.0
-    strike: {id: kick2, limb: right_foot, frame: reference, skill: spinkick, lead: 0.3, timeout: 3.0}
+    strike: {id: kick2, limb: right_foot, frame: reference, skill: spinkick, position: [0, 0, 0.2], lead: 0.6, timeout: 3.0}
   # ... and by one-hot:
   - {at: 14.0, select: {one_hot: [0, 0, 1]}}          # punch
   - at: 14.0
@@ -18,7 +22,7 @@ actions:
   - {at: 18.0, select: walk}
   # A strike goal alone selects the skill that strikes with its limb:
   - at: 20.0
-    strike: {id: kick3, limb: right_foot, frame: bob, position: [1.0, 0.5, 1.35], timeout: 4.0}
+    strike: {id: kick3, limb: right_foot, frame: bob, position: [-0.3, 0.2, 1.35], timeout: 4.0}
   - {at: 25.0, select: spinkick}
   - at: 26.0
-    strike: {id: kick4, limb: right_foot, frame: reference, skill: spinkick, lead: 0.3, timeout: 3.0}
+    strike: {id: kick4, limb: right_foot, frame: reference, skill: spinkick, position: [0, 0, 0.2], lead: 0.6, timeout: 3.0}
