@@ -94,8 +94,8 @@ class TaskSync:
     step early or late from run to run, and a lock-step run would not repeat. So a
     state waits here, for at most MAX_WAIT_S of wall-clock time, for
       - the TaskGoal it names, if this node has not had it yet;
-      - the end event of the goal this node pursues, once a state no longer names it
-        (after one that did)."""
+      - the end event of the goal this node pursues, once a state names no goal after
+        one that named it (a goal replaced by another ends without one)."""
 
     MAX_WAIT_S = 0.5
     LATE = "the task the simulator reports did not reach this node in time; answering without it"
@@ -111,7 +111,7 @@ class TaskSync:
         why = ""
         if goal_id and goal_id not in self.seen:
             why = "goal"
-        elif pursued and pursued in self.watched and goal_id != pursued:
+        elif pursued and pursued in self.watched and not goal_id:
             why = "end"
         if not why:
             self._since = None

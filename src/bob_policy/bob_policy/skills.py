@@ -46,7 +46,7 @@ from bob_sim.envs.matching import FrameMatcher, local_bodies
 from bob_sim.envs.reference import ReferenceTrack
 from bob_sim.envs.rotations import heading, rotate_yaw
 from bob_sim.placement import Placement
-from bob_sim.strike_points import strike_frame
+from bob_sim.strike_points import drift, strike_frame
 from bob_sim.tasks import Event, EventType, Goal, GoalType
 
 from .policy_sets import PolicySet, SkillSpec
@@ -468,10 +468,8 @@ class SkillManager:
         tol = self.set.skill(self.current).resync_drift
         if tol is None or self.reference is None or self.reference.hold_root:
             return False
-        c, f = self.controllers[self.current], self.frame(s.time)
-        i = c.index(f)
-        ref = self.placement.point_to_world(c.track.root_pos[i] + c.track.offset(np.array([f]))[0])
-        return bool(np.linalg.norm((np.asarray(s.root_pos, float) - ref)[:2]) > tol) and self._planted(s)
+        off = drift(self.controllers[self.current].track, self.placement, s.time, s.root_pos)
+        return bool(np.linalg.norm(off) > tol) and self._planted(s)
 
     def _resync(self, s: SkillState, result: StepResult) -> None:
         """The running reference placed on Bob again (same heading, same spot), its phase

@@ -515,6 +515,9 @@ def test_a_state_waits_for_the_goal_it_names_and_for_the_end_of_the_goal_it_no_l
     assert sync.wait_for("kick1", "kick1") == ""             # now both: answered, and it is watched
     assert sync.wait_for("", "kick1") == "end"               # the simulator ended it; its event is on its way
     assert sync.wait_for("", None) == ""                     # the event came: the node pursues none
+    sync.seen.update({"a", "b"})
+    assert sync.wait_for("a", "a") == ""
+    assert sync.wait_for("b", "a") == ""                     # replaced by another: no end event to wait for
     # A goal named, never received: waited for MAX_WAIT_S of wall clock, later states included.
     assert sync.wait_for("lost", None) == "goal"
     clock[0] += TaskSync.MAX_WAIT_S / 2
