@@ -71,6 +71,13 @@ class EarlyInputs:
             self.items.append([sent_on, item, False])
         return early
 
+    def take_goal(self, goal_id: str) -> list:
+        """A held goal the state being answered names (BobState.goal_id): the simulator
+        watches it from this state on, so it applies now, however early it came."""
+        out = [e[1] for e in self.items if goal_id and isinstance(e[1], TaskGoal) and e[1].id == goal_id]
+        self.items = [e for e in self.items if not (goal_id and isinstance(e[1], TaskGoal) and e[1].id == goal_id)]
+        return out
+
     def due(self, now: float) -> list:
         """The held items due on the state at `now`, which this node now answers."""
         out, keep = [], []
@@ -270,7 +277,7 @@ class PolicyNode(Node):
                     self._task.held = msg
                     return
                 s = self.skill_state(msg)
-                for m in self._early.due(s.time):
+                for m in self._early.take_goal(msg.goal_id) + self._early.due(s.time):
                     self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
                 self.parse_times.append(time.perf_counter() - start)
                 started = time.perf_counter()

@@ -501,6 +501,15 @@ def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_
     early.answered = 20 * DT
     assert early.hold(21 * DT, "skipped")
     assert early.due(23 * DT) == ["skipped"]
+    # A goal stamped for the next state, held, applies on the state that names it (the
+    # simulator watches it from there), not a step later.
+    from bob_interfaces.msg import TaskGoal
+    early = EarlyInputs(DT)
+    early.answered = 10 * DT
+    goal = TaskGoal(id="kick1")
+    assert early.hold(11 * DT, goal)
+    assert early.take_goal("") == [] and early.take_goal("other") == [] and early.take_goal("kick1") == [goal]
+    assert early.due(11 * DT) == [] and early.due(12 * DT) == []
 
 
 def test_a_state_waits_for_the_goal_it_names_and_for_the_end_of_the_goal_it_no_longer_names(monkeypatch):
