@@ -115,15 +115,21 @@ class PolicySet:
         if extra:
             raise PolicySetError(f"{where}: switch: unknown keys {sorted(extra)}")
         switch = SwitchConfig(**{k: _switch_value(k, v, where) for k, v in sw.items()})
-        try:
-            recover = float(d.get("recover_after_fall") or 0.0)
-        except (TypeError, ValueError):
-            recover = math.nan
+        recover = _number(d.get("recover_after_fall") or 0.0)
         if not (math.isfinite(recover) and recover >= 0):
             raise PolicySetError(f"{where}: recover_after_fall must be a number of seconds >= 0 (0: never), "
                                  f"got {d.get('recover_after_fall')!r}")
         return cls(str(d.get("name") or Path(source).stem), initial, tuple(skills),
                    bool(d.get("return_after_strike", True)), switch, source, recover)
+
+
+def _number(value) -> float:
+    """`value` as a float; NaN where it is not a number, so the caller's range check
+    refuses it with the caller's message."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def _switch_value(key: str, value, where: str):
@@ -133,10 +139,7 @@ def _switch_value(key: str, value, where: str):
         if not isinstance(value, bool):
             raise PolicySetError(f"{where}: switch: {key} must be true or false, got {value!r}")
         return value
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
+    number = _number(value)
     if not (math.isfinite(number) and number >= 0):
         raise PolicySetError(f"{where}: switch: {key} must be a number >= 0, got {value!r}")
     return number
@@ -146,10 +149,7 @@ def _positive(skill: dict, key: str, what: str, where: str) -> Optional[float]:
     """A skill's optional positive number, or a PolicySetError that says which."""
     if skill.get(key) is None:
         return None
-    try:
-        value = float(skill[key])
-    except (TypeError, ValueError):
-        value = math.nan
+    value = _number(skill[key])
     if not (math.isfinite(value) and value > 0):
         raise PolicySetError(f"{where}: skill {skill['name']!r}: {key} must be {what} > 0, got {skill[key]!r}")
     return value
