@@ -199,7 +199,9 @@ def test_the_policy_node_resyncs_when_the_simulator_restarts(ros, start_node, po
     sim = start_node("bob_sim", "sim_node", "bob_sim", **sim_params)
     policy = start_node("bob_policy", "policy_node", "bob_policy", controller="skills",
                         policy_set=str(policy_set), initial_skill="fly")
-    w.wait(lambda: w.states and w.states[-1].step >= 30, what="30 steps")
+    # /bob/reference is latched: it reaches this node once discovery has matched the two,
+    # which on a loaded machine can take longer than 30 lock-step steps.
+    w.wait(lambda: w.states and w.states[-1].step >= 30 and w.references, what="30 steps and a reference")
     assert "initial skill 'fly' is not available" in policy.output() and w.references[0].skill == "walk"
     w.select(name="spinkick")
     w.wait(lambda: w.skill() == "spinkick", what="spinkick")
