@@ -5,6 +5,9 @@ A checkpoint folder holds
   policy.json          what is needed to use it and to trust it: observation and
                        action layout, clip and task, network shape, training
                        command, seed, samples, wall-clock, metrics, code version
+  history.json         the training history (`training.history`, one row per PPO
+                       iteration, the last 200), kept out of policy.json so that
+                       what an app loads stays small; read back on resuming
   optimizer.safetensors  Adam's moments, to resume training (not needed to run it)
 Loading checks the metadata against what the caller expects (observation size,
 Bob's joints) and refuses a mismatch with a clear error.
@@ -24,6 +27,7 @@ from safetensors.torch import load_file, save_file
 
 FORMAT_VERSION = 1
 WEIGHTS, META, OPTIMIZER = "policy.safetensors", "policy.json", "optimizer.safetensors"
+HISTORY = "history.json"
 
 
 class CheckpointError(ValueError):
@@ -64,9 +68,23 @@ def save_checkpoint(folder: Path, model: torch.nn.Module, meta: dict,
                 for i, s in state["state"].items() for k, v in s.items()}
         groups = json.dumps(state["param_groups"])
         _atomic_write(folder / OPTIMIZER, lambda p: save_file(flat, p, metadata={"param_groups": groups}))
-    meta = {"format_version": FORMAT_VERSION, "code_version": code_version(), **meta}
-    _atomic_write(folder / META, lambda p: Path(p).write_text(json.dumps(meta, indent=2) + "\n"))
+    write_meta(folder, {"format_version": FORMAT_VERSION, "code_version": code_version(), **meta})
     return folder
+
+
+def write_meta(folder: Path, meta: dict) -> None:
+    """policy.json, with `training.history` written to history.json beside it (one row a
+    line) instead; a folder whose metadata has no history keeps no stale history file."""
+    folder = Path(folder)
+    training = meta.get("training")
+    history = training.get("history") if isinstance(training, dict) else None
+    if history is not None:
+        meta = {**meta, "training": {k: v for k, v in training.items() if k != "history"}}
+        text = "[\n" + ",\n".join(json.dumps(row) for row in history) + "\n]\n" if history else "[]\n"
+        _atomic_write(folder / HISTORY, lambda p: Path(p).write_text(text))
+    elif (folder / HISTORY).exists():
+        (folder / HISTORY).unlink()
+    _atomic_write(folder / META, lambda p: Path(p).write_text(json.dumps(meta, indent=2) + "\n"))
 
 
 def read_meta(folder: Path) -> dict:
@@ -81,6 +99,21 @@ def read_meta(folder: Path) -> dict:
     if meta.get("format_version") != FORMAT_VERSION:
         raise CheckpointError(f"{path}: format version {meta.get('format_version')}, expected {FORMAT_VERSION}")
     return meta
+
+
+def read_history(folder: Path) -> list[dict]:
+    """The training history of a checkpoint: history.json, or for a checkpoint written
+    before that file existed, `training.history` in its policy.json ([] if neither)."""
+    path = Path(folder) / HISTORY
+    if not path.exists():
+        return list(read_meta(folder).get("training", {}).get("history", []))
+    try:
+        rows = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"{path}: corrupt training history ({exc})") from None
+    if not isinstance(rows, list) or not all(isinstance(row, dict) for row in rows):
+        raise CheckpointError(f"{path}: training history is not a list of rows")
+    return rows
 
 
 def load_weights(folder: Path) -> dict[str, torch.Tensor]:

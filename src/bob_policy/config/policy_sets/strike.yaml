@@ -1,4 +1,4 @@
-# The strike app's skills (format: bob_policy.policy_sets.PolicySet; README "The strike app").
+# The strike app's skills (format: bob_policy.policy_sets.PolicySet; docs/apps.md, "Policy sets").
 # Skills are listed in index order (SkillSelect.index, one_hot). Each `use` lists what may
 # drive the skill, best first: a shipped policy (src/bob_policy/policies/<name>/) or a
 # checkpoint folder, or `clip_tracking:<clip>`, the stand-in while the policy is not trained
@@ -24,7 +24,7 @@ skills:
     # A walk has no goal of its own: its reference lies where the last switch put it. Once
     # Bob's pelvis is 10 cm off it (after a kick's spin, say), it is placed on him again,
     # phase kept. Without this, the walk after the trained kick chased a reference it had
-    # lagged and fell seconds later (./bob eval-switches: README, The strike app).
+    # lagged and fell seconds later (./bob eval-switches: docs/experiments/2026-12-17-strike-handover.md).
     resync_drift: 0.1
   - name: spinkick
     use: [spinkick_strike, clip_tracking:deepmimic/spinkick]

@@ -37,7 +37,7 @@ ppo:
 run:
   max_samples: 26.0e6       # shipped: 3.56 M from scratch, 5.9 M with clip transition starts, 3 M with policy ones,
                             # 3.5 M with the kick's recorded as the app leaves it (switched_in), then
-                            # 10 M with the 15.59 M kick's (README: The strike app)
+                            # 10 M with the 15.59 M kick's (docs/experiments/2026-12-17-strike-handover.md)
   max_wall_s: 20000         # the 2-hour target is the imitation's (24 min); the rest teaches switching
   seed: 1
   checkpoint_every: 10
