@@ -3,14 +3,24 @@
 The simulation node uses it to publish /tf for every URDF link (including the
 massless links between hinges) from joint positions, so RViz shows Bob on
 machines where robot_state_publisher is not installed. Reads the URDF text
-itself (the /robot_description contract), not the body specification.
+itself (the /robot_description contract), not the body specification, with
+urdf_parser_py, the reader ROS's own tools use.
 """
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
+from urdf_parser_py.urdf import URDF
+
+
+def parse_urdf(urdf_xml: str) -> URDF:
+    """The URDF as urdf_parser_py reads it (what ROS tools use), with a clear error.
+    The parser reports what it skips (e.g. unknown tags) on stderr, and keeps going."""
+    try:
+        return URDF.from_xml_string(urdf_xml.encode() if isinstance(urdf_xml, str) else urdf_xml)
+    except Exception as exc:   # lxml's XMLSyntaxError, or the parser's own on a missing attribute
+        raise ValueError(f"not a readable URDF: {exc}") from exc
 
 
 def _rot_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -56,24 +66,21 @@ class UrdfKinematics:
     """Link poses from a URDF string, a root pose and joint positions."""
 
     def __init__(self, urdf_xml: str):
-        root = ET.fromstring(urdf_xml)
-        self.links = [el.get("name") for el in root.findall("link")]
+        robot = parse_urdf(urdf_xml)
+        self.links = [link.name for link in robot.links]
         self.joints: list[UrdfJoint] = []
-        for el in root.findall("joint"):
+        for el in robot.joints:
             origin = np.eye(4)
-            o = el.find("origin")
-            if o is not None:
-                origin[:3, 3] = [float(v) for v in o.get("xyz", "0 0 0").split()]
-                origin[:3, :3] = _rot_rpy([float(v) for v in o.get("rpy", "0 0 0").split()])
-            axis_el = el.find("axis")
-            axis = np.array([float(v) for v in axis_el.get("xyz").split()]) if axis_el is not None \
-                else np.array([1.0, 0, 0])
-            lim = el.find("limit")
+            if el.origin is not None:
+                origin[:3, 3] = el.origin.xyz if el.origin.xyz is not None else (0.0, 0.0, 0.0)
+                origin[:3, :3] = _rot_rpy(el.origin.rpy if el.origin.rpy is not None else (0.0, 0.0, 0.0))
+            axis = np.array(el.axis if el.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            lim = el.limit
             self.joints.append(UrdfJoint(
-                name=el.get("name"), type=el.get("type"), parent=el.find("parent").get("link"),
-                child=el.find("child").get("link"), origin=origin, axis=axis / np.linalg.norm(axis),
-                lower=float(lim.get("lower", "nan")) if lim is not None else float("nan"),
-                upper=float(lim.get("upper", "nan")) if lim is not None else float("nan")))
+                name=el.name, type=el.type, parent=el.parent, child=el.child, origin=origin,
+                axis=axis / np.linalg.norm(axis),
+                lower=float(lim.lower) if lim is not None and lim.lower is not None else float("nan"),
+                upper=float(lim.upper) if lim is not None and lim.upper is not None else float("nan")))
         children = {j.child for j in self.joints}
         roots = [name for name in self.links if name not in children]
         if len(roots) != 1:

@@ -33,8 +33,10 @@ from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 
 from .checkpoint import (OPTIMIZER, CheckpointError, check_compatible, load_into, load_optimizer, read_meta,
                          save_checkpoint, warm_start)
+from .distill import DistillConfig, Distiller
 from .handover import record_handover_states
 from .ppo.algorithm import PPO, PPOConfig
+from .ppo.clock import PhaseClock
 from .ppo.networks import ActorCritic
 from .ppo.storage import RolloutStorage
 
@@ -48,9 +50,14 @@ class RunConfig:
     torch_threads: int = 2
     physics_threads: int = 0         # 0: one per core; 1 each when two runs share the machine
 
+    # A multi-skill run may begin by distilling its skills' specialists (bob_policy.distill).
+    distill: Optional[DistillConfig] = None
+
     @classmethod
     def from_dict(cls, d: dict) -> "RunConfig":
-        return from_mapping(cls, d, "run")
+        d = dict(d)
+        distill = d.pop("distill", None)
+        return from_mapping(cls, d, "run", distill=DistillConfig.from_dict(distill) if distill is not None else None)
 
 
 @dataclass
@@ -62,8 +69,11 @@ class TrainConfig:
     source: str = ""
 
     @classmethod
-    def load(cls, path: Path) -> "TrainConfig":
+    def load(cls, path: Path, overrides: tuple[str, ...] = ()) -> "TrainConfig":
+        """A config file, with `SECTION.KEY=VALUE` overrides (values in YAML) on top."""
         data = yaml.safe_load(Path(path).read_text()) or {}
+        for item in overrides:
+            apply_override(data, item)
         unknown = set(data) - {"name", "env", "ppo", "run"}
         if unknown:
             raise ValueError(f"{path}: unknown sections {sorted(unknown)}")
@@ -71,6 +81,21 @@ class TrainConfig:
         env = ImitationConfig.from_dict({**data.get("env", {}), "seed": run.seed})
         return cls(name=data.get("name", Path(path).stem), env=env, ppo=PPOConfig.from_dict(data.get("ppo", {})),
                    run=run, source=str(path))
+
+
+def apply_override(data: dict, item: str) -> None:
+    """`ppo.epochs=3` or `env.transitions=null`: set one nested key of a config's data
+    (the value read as YAML), refusing a key path through something that is not a section."""
+    key, sep, value = item.partition("=")
+    if not sep or not key.strip():
+        raise ValueError(f"--set {item!r}: expected SECTION.KEY=VALUE")
+    *sections, last = key.strip().split(".")
+    node = data
+    for name in sections:
+        node = node.setdefault(name, {})
+        if not isinstance(node, dict):
+            raise ValueError(f"--set {item!r}: {name!r} is not a section")
+    node[last] = yaml.safe_load(value)
 
 
 def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
@@ -84,6 +109,9 @@ def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
                  "source": env.clip.provenance.get("source", ""), "fps": env.clip.fps, "loop": env.clip.loop},
         "task": cfg.env.strike.kind if cfg.env.strike else "imitation",
         "target": asdict(cfg.env.strike) if cfg.env.strike else None,
+        "skill_set": ({"name": env.reference.skill_set.name, "skills": list(env.reference.skill_set.skills),
+                       "clips": list(env.reference.skill_set.clips), "one_hot_offset": env.obs_builder.size}
+                      if cfg.env.selector is not None else None),
         "network": {"actor_hidden": list(cfg.ppo.actor_hidden), "critic_hidden": list(cfg.ppo.critic_hidden)},
         "config": {"env": asdict(cfg.env), "ppo": asdict(cfg.ppo), "run": asdict(cfg.run)},
     }
@@ -104,6 +132,9 @@ class Trainer:
         self.storage = RolloutStorage(p.steps_per_env, self.env.num_envs, self.env.num_obs, self.env.num_actions)
         self.samples, self.iterations, self.wall = 0, 0, 0.0
         self.history: list[dict] = []
+        self.clock = PhaseClock()       # where the time goes (./bob bench train prints it)
+        self.distiller = (Distiller(cfg.run.distill, self.env, np.random.default_rng(cfg.run.seed + 1))
+                          if cfg.run.distill is not None else None)
         self.init = str(init) if init else None
         if resume:
             self._resume(self.out / "latest" if resume is True else Path(resume))
@@ -140,7 +171,8 @@ class Trainer:
             # A run that had no curriculum (e.g. a shipped policy) starts the curriculum at 0.
             level = t.get("curriculum_level")
             self.env.strike.level = 0.0 if level is None else float(level)
-        self.history = t.get("history", [])
+        from .checkpoint import read_history       # history.json beside policy.json (older: inside it)
+        self.history = read_history(folder)
         print(f"[train] resumed {folder}: {self.samples / 1e6:.2f} M samples, {self.wall / 60:.1f} min", flush=True)
 
     def save(self, command: str) -> Path:
@@ -158,7 +190,7 @@ class Trainer:
         strike = self.env.strike
         return strike.level if strike is not None and strike.cfg.curriculum is not None else None
 
-    def train(self, command: str) -> Path:
+    def train(self, command: str, close: bool = True) -> Path:
         cfg, env, model = self.cfg, self.env, self.model
         obs = torch.as_tensor(env.reset(), dtype=torch.float32)
         if self.samples == 0 and self.init is None:
@@ -170,33 +202,52 @@ class Trainer:
             t0 = time.monotonic()
             rewards, track, falls, ended_len, terms = [], [], 0, [], {}
             hits = misses = 0
+            clock = self.clock
+            distilling = self.distiller is not None and self.distiller.active(self.samples)
             with torch.no_grad():
                 for _ in range(cfg.ppo.steps_per_env):
-                    action, log_prob, value = model.act(obs)
-                    next_obs, reward, done, info = env.step(action.numpy())
-                    r = torch.as_tensor(reward, dtype=torch.float32)
-                    # Time limits are not failures: bootstrap them with the current value.
-                    r = r + cfg.ppo.gamma * value * torch.as_tensor(info["time_up"], dtype=torch.float32)
-                    self.storage.add(obs, action, log_prob, value, r, torch.as_tensor(done, dtype=torch.float32))
-                    obs = torch.as_tensor(next_obs, dtype=torch.float32)
-                    rewards.append(reward.mean())
-                    track.append(info["tracking_error"]["root_relative"].mean())
-                    falls += int(info["fell"].sum())
-                    hits += int(info["hit"].sum())
-                    misses += int(info["missed"].sum() + info["target_open"].sum())
-                    ep_len += 1
-                    ended_len += ep_len[done].tolist()
-                    ep_len[done] = 0
-                    for k, v in info["terms"].items():
-                        terms[k] = terms.get(k, 0.0) + float(v.mean()) / cfg.ppo.steps_per_env
-                last_values = model.value(obs)
-            self.storage.compute_returns(last_values, cfg.ppo.gamma, cfg.ppo.lam)
+                    with clock("act"):
+                        action, log_prob, value = model.act(obs)
+                        if distilling:
+                            action = self.distiller.act(obs, action, self.samples)
+                    physics = env.world.physics_seconds
+                    with clock("env"):
+                        next_obs, reward, done, info = env.step(action.numpy())
+                    clock.add("physics", env.world.physics_seconds - physics)
+                    clock.add("env", physics - env.world.physics_seconds)   # "env": all of the step but physics
+                    with clock("storage"):
+                        r = torch.as_tensor(reward, dtype=torch.float32)
+                        # Time limits are not failures: bootstrap them with the current value.
+                        r = r + cfg.ppo.gamma * value * torch.as_tensor(info["time_up"], dtype=torch.float32)
+                        self.storage.add(obs, action, log_prob, value, r, torch.as_tensor(done, dtype=torch.float32))
+                        obs = torch.as_tensor(next_obs, dtype=torch.float32)
+                    with clock("logging"):
+                        rewards.append(reward.mean())
+                        track.append(info["tracking_error"]["root_relative"].mean())
+                        falls += int(info["fell"].sum())
+                        hits += int(info["hit"].sum())
+                        misses += int(info["missed"].sum() + info["target_open"].sum())
+                        ep_len += 1
+                        ended_len += ep_len[done].tolist()
+                        ep_len[done] = 0
+                        for k, v in info["terms"].items():
+                            terms[k] = terms.get(k, 0.0) + float(v.mean()) / cfg.ppo.steps_per_env
+                with clock("act"):
+                    last_values = model.value(obs)
+            with clock("gae"):
+                self.storage.compute_returns(last_values, cfg.ppo.gamma, cfg.ppo.lam)
             collect = time.monotonic() - t0
-            stats = self.ppo.update(self.storage)
+            if distilling:
+                stats = self.distiller.update(model, self.ppo.optimizer, self.storage, cfg.ppo.epochs,
+                                              cfg.ppo.num_minibatches, cfg.ppo.value_coef, clock)
+            else:
+                self.ppo.apply_learning_rates()     # the KL-adapted rate (a distillation phase set its own)
+                stats = self.ppo.update(self.storage, clock)
             # The normaliser moves only between iterations: were it updated while acting,
             # the stored log-probabilities would not match the policy being updated, and
             # the KL schedule would read that mismatch as a too-large step.
-            model.normalizer.update(self.storage.obs.reshape(-1, env.num_obs))
+            with clock("normalizer"):
+                model.normalizer.update(self.storage.obs.reshape(-1, env.num_obs))
             self.iterations += 1
             n = cfg.ppo.steps_per_env * env.num_envs
             self.samples += n
@@ -210,8 +261,10 @@ class Trainer:
                    "nan_resets": env.nan_resets,
                    "hit_rate": round(hits / (hits + misses), 3) if env.strike is not None and hits + misses else None,
                    "curriculum_level": self._level(),
-                   "collect_s": round(collect, 2), **{k: round(v, 4) for k, v in stats.items()}}
+                   "collect_s": round(collect, 2), "distilling": distilling,
+                   **{k: round(v, 4) for k, v in stats.items()}}
             self.history.append(row)
+            log_start = time.perf_counter()
             for k, v in row.items():
                 if isinstance(v, (int, float)) and k != "iteration":
                     self.tb.add_scalar(f"train/{k}", v, self.samples)
@@ -230,9 +283,11 @@ class Trainer:
                       flush=True)
             if self.iterations % cfg.run.checkpoint_every == 0:
                 self.save(command)
+            clock.add("logging", time.perf_counter() - log_start)
         path = self.save(command)
-        self.tb.close()
-        env.close()
+        if close:
+            self.tb.close()
+            env.close()
         print(f"[train {cfg.name}] done: {self.samples / 1e6:.2f} M samples in {self.wall / 60:.1f} min -> {path}",
               flush=True)
         return path
@@ -253,9 +308,12 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--num-envs", type=int, default=None)
     parser.add_argument("--threads", type=int, default=None,
                         help="torch and physics threads (default: the config's; 1 when two runs share 2 cores)")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                        help="override one config setting, e.g. --set ppo.epochs=3 (repeatable; kept in the "
+                             "policy's metadata with the rest of the config)")
     args = parser.parse_args(argv)
     try:
-        cfg = TrainConfig.load(args.config)
+        cfg = TrainConfig.load(args.config, tuple(args.set))
     except (OSError, ValueError, TypeError) as exc:
         print(f"bob train: {exc}", file=sys.stderr)
         return 2

@@ -343,3 +343,53 @@ def test_a_target_curriculum_resumes_where_it_was_and_is_left_out_of_evaluation(
     # Evaluation draws from the stated distribution, whatever level training reached.
     env_cfg = policy_env_config(meta)
     assert env_cfg.strike.curriculum is None and env_cfg.strike.distance == (0.45, 0.75)
+
+
+def _styles_config(tmp_path, distill, max_samples=2048):
+    config = tmp_path / "styles.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "styles", "env": {"num_envs": 16, "action_scale": 0.2, "episode_start_s": 2.0,
+                                  "selector": {"skill_set": "walk_styles", "hold_s": [0.5, 1.0]}},
+        "ppo": {"steps_per_env": 32, "epochs": 4, "num_minibatches": 2, "actor_hidden": [64, 64],
+                "critic_hidden": [32, 32]},
+        "run": {"max_samples": max_samples, "seed": 3, "checkpoint_every": 100, "torch_threads": 1,
+                "distill": distill}}))
+    return TrainConfig.load(config)
+
+
+def test_distillation_teaches_the_student_its_experts_actions(tmp_path):
+    """DAgger from the specialists: the student's actions come near each selected skill's
+    expert's, against an untrained student's (here the shipped walk stands in for all
+    three experts)."""
+    experts = {"walk": "walk", "zombie_walk": "walk", "stealthy_walk": "walk"}
+    cfg = _styles_config(tmp_path, {"experts": experts, "samples": 1e9, "learning_rate": 1e-3}, max_samples=6144)
+    trainer = Trainer(cfg, tmp_path / "run")
+    untrained = ActorCritic(trainer.env.num_obs, trainer.env.num_actions, (64, 64), (32, 32))
+    untrained.load_state_dict(trainer.model.state_dict())
+    trainer.train("test", close=False)
+    assert all(r["distilling"] for r in trainer.history)
+    env, distiller = trainer.env, trainer.distiller
+    obs = torch.as_tensor(env.reset(), dtype=torch.float32)
+    errors = {"trained": 0.0, "untrained": 0.0}
+    with torch.no_grad():
+        for _ in range(20):
+            label = distiller.label(obs)
+            for name, model in (("trained", trainer.model), ("untrained", untrained)):
+                errors[name] += float((model.act(obs, deterministic=True) - label).square().mean())
+            obs = torch.as_tensor(env.step(label.numpy())[0], dtype=torch.float32)
+    env.close()
+    assert errors["trained"] < 0.6 * errors["untrained"], errors
+    meta = read_meta(tmp_path / "run" / "latest")
+    assert meta["skill_set"]["skills"] == ["walk", "zombie_walk", "stealthy_walk"]
+    assert meta["observation"]["size"] == meta["skill_set"]["one_hot_offset"] + 3
+
+
+def test_distillation_hands_over_to_ppo_and_refuses_a_missing_expert(tmp_path):
+    cfg = _styles_config(tmp_path, {"experts": {"walk": "walk", "zombie_walk": "walk", "stealthy_walk": "walk"},
+                                    "samples": 512}, max_samples=1536)
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.train("test")
+    assert [r["distilling"] for r in trainer.history] == [True, False, False]
+    assert trainer.history[-1]["kl"] > 0          # PPO's own update ran
+    with pytest.raises(ValueError, match="no expert for"):
+        Trainer(_styles_config(tmp_path, {"experts": {"walk": "walk"}}), tmp_path / "other")

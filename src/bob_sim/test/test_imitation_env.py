@@ -374,3 +374,136 @@ def test_transition_sources_share_the_handovers_by_their_weights():
         env.close()
     with pytest.raises(ValueError, match="weight must be positive"):
         ImitationConfig.from_dict({"clip": "walk", "transitions": {"sources": [{"clip": "walk", "weight": 0}]}})
+
+
+def test_a_new_reward_term_is_one_registered_function_and_a_config_entry():
+    """The env's reward is its parts: a term registered by name (as a new file in
+    envs/rewards/ does) is computed and weighted once a config names it, and no other
+    module knows of it."""
+    from bob_sim.envs.rewards import TERMS, reward_term
+
+    @reward_term("test_upright")
+    def upright(step, scale):
+        return np.exp(-scale * (1.0 - step.bob["root_pos"][:, 2]) ** 2)
+
+    try:
+        weights = {"pose": 0.5, "test_upright": 0.5}
+        env = ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 2,
+                                                      "reward": {"weights": weights,
+                                                                 "scales": {"pose": 2.0, "test_upright": 3.0}}}))
+        try:
+            env.reset_at(np.zeros(2, dtype=int))
+            _, reward, _, info = env.step(np.zeros((2, env.num_actions)))
+            assert set(info["terms"]) == {"pose", "test_upright"}
+            z = env.world.qpos[:, env.layout.root_qpos + 2]
+            np.testing.assert_allclose(info["terms"]["test_upright"], np.exp(-3.0 * (1.0 - z) ** 2))
+            np.testing.assert_allclose(reward, 0.5 * info["terms"]["pose"] + 0.5 * info["terms"]["test_upright"])
+        finally:
+            env.close()
+        with pytest.raises(ValueError, match="unknown reward term 'no_such_term'"):
+            ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 1,
+                                                    "reward": {"weights": {"no_such_term": 1.0}}}))
+    finally:
+        TERMS._parts.pop("test_upright", None)
+
+
+def test_tasks_are_named_in_config_and_a_misspelt_one_or_setting_is_refused():
+    cfg = ImitationConfig.from_dict({"clip": "punch", "num_envs": 1,
+                                     "tasks": [{"kind": "reach", "limb": "right_hand", "bodies": ["right_hand"]}]})
+    env = ImitationEnv(cfg)
+    try:
+        assert env.strike is not None and env.strike.cfg.kind == "reach"
+        assert env.num_obs == env.obs_builder.size + 4
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="unknown task 'navigat'"):
+        ImitationConfig.from_dict({"clip": "walk", "tasks": [{"kind": "navigat"}]})
+    with pytest.raises(ValueError, match="radiuss"):
+        ImitationConfig.from_dict({"clip": "walk", "tasks": [{"kind": "strike", "radiuss": 0.2}]})
+    with pytest.raises(ValueError, match="needs a kind"):
+        ImitationConfig.from_dict({"clip": "walk", "tasks": [{"limb": "right_hand"}]})
+
+
+def test_the_fall_rule_names_its_bodies():
+    """DESIGN.md's fall (any body but the feet down) is a setting: with it, a world whose
+    hand is on the floor has fallen; with the default (pelvis, torso, head) it has not."""
+    def hand_down(fall_bodies):
+        env = ImitationEnv(ImitationConfig.from_dict({"clip": "walk", "num_envs": 1, "fall_bodies": fall_bodies}))
+        try:
+            env.reset_at(np.zeros(1, dtype=int))
+            s = env.world.sensor_layout
+            hand = env.layout.body_names.index("right_hand")
+            env.world.sensors[0, s.body_pos[hand, 2]] = 0.0
+            return bool(env.fallen()[0])
+        finally:
+            env.close()
+    assert hand_down("all_but_feet") and not hand_down(None)
+    with pytest.raises(ValueError, match="unknown bodies"):
+        hand_down(["right_paw"])
+
+
+def _styles_env(hold_s=(0.3, 0.5), num_envs=8):
+    cfg = ImitationConfig.from_dict({"num_envs": num_envs, "episode_start_s": 20.0,
+                                     "selector": {"skill_set": "walk_styles", "hold_s": list(hold_s)}})
+    return ImitationEnv(cfg, nthread=1)
+
+
+def test_a_multi_clip_env_shows_the_selected_skill_as_a_one_hot_and_imitates_it():
+    from bob_sim.envs.rotations import heading
+    env = _styles_env()
+    try:
+        ref = env.reference
+        assert ref.skill_set.skills == ("walk", "zombie_walk", "stealthy_walk")
+        assert env.num_obs == env.obs_builder.size + 3
+        obs = env.reset()
+        np.testing.assert_array_equal(obs[:, -3:], np.eye(3)[ref.skill])
+        # On a reset the world is in its selected clip's reference state: the reward is near 1.
+        _, reward, _, info = env.step(np.zeros((8, env.num_actions)))
+        assert info["tracking_error"]["root_relative"].max() < 0.03
+        changed_any = False
+        for _ in range(40):
+            before = ref.skill.copy()
+            obs, _, done, info = env.step(np.zeros((8, env.num_actions)))
+            ch = info["selection_changed"]
+            np.testing.assert_array_equal(obs[:, -3:], np.eye(3)[ref.skill])
+            if ch.any():
+                changed_any = True
+                assert np.all(ref.skill[ch] != before[ch])
+                # The new clip's reference is placed on Bob: same spot on the floor, same heading.
+                cur, placed = env.bob_state(), ref.state()
+                np.testing.assert_allclose(placed["root_pos"][ch, :2], cur["root_pos"][ch, :2], atol=1e-9)
+                turn = np.angle(np.exp(1j * (heading(placed["root_quat"][ch]) - heading(cur["root_quat"][ch]))))
+                np.testing.assert_allclose(turn, 0.0, atol=1e-9)
+        assert changed_any
+    finally:
+        env.close()
+
+
+def test_a_selection_is_held_for_its_drawn_time():
+    env = _styles_env(hold_s=(100.0, 100.0), num_envs=4)
+    try:
+        env.reset()
+        skills = env.reference.skill.copy()
+        for _ in range(30):
+            _, _, done, info = env.step(np.zeros((4, env.num_actions)))
+            assert not info["selection_changed"].any()
+        np.testing.assert_array_equal(env.reference.skill[~done], skills[~done])
+    finally:
+        env.close()
+
+
+def test_a_bad_skill_set_or_selector_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="skill set"):
+        ImitationConfig.from_dict({"selector": {"skill_set": "no_such_set"}})
+    one = tmp_path / "one.yaml"
+    one.write_text("skills:\n  - {name: walk, clip: deepmimic/walk}\n")
+    with pytest.raises(ValueError, match="at least two skills"):
+        ImitationConfig.from_dict({"num_envs": 1, "selector": {"skill_set": str(one)}})
+    twice = tmp_path / "twice.yaml"
+    twice.write_text("skills:\n  - {name: walk, clip: deepmimic/walk}\n  - {name: walk, clip: deepmimic/jog}\n")
+    with pytest.raises(ValueError, match="repeated"):
+        ImitationConfig.from_dict({"num_envs": 1, "selector": {"skill_set": str(twice)}})
+    with pytest.raises(ValueError, match="hold_s"):
+        ImitationConfig.from_dict({"selector": {"hold_s": [3.0, 1.0]}})
+    with pytest.raises(ValueError, match="no strike"):
+        ImitationConfig.from_dict({"selector": {}, "strike": {"limb": "right_foot"}})

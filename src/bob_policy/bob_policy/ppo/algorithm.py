@@ -10,7 +10,8 @@ from torch import nn
 
 from bob_sim.config import from_mapping
 
-from .networks import ActorCritic
+from .clock import PhaseClock
+from .networks import ActorCritic, grad_dtype
 from .storage import RolloutStorage
 
 
@@ -35,6 +36,10 @@ class PPOConfig:
     actor_hidden: tuple = (512, 256)
     critic_hidden: tuple = (512, 256)
     init_std: float = 0.3
+    # The precision of the update's backward products: "float32" (every shipped policy),
+    # "bfloat16" or "auto" (bfloat16 where the CPU has it in hardware). The forward pass,
+    # and so the PPO ratio, stays float32 either way (networks._LowPrecisionGrad).
+    backward_precision: str = "float32"
 
     @classmethod
     def from_dict(cls, d: dict) -> "PPOConfig":
@@ -53,6 +58,7 @@ def parameter_groups(model: nn.Module) -> list[dict]:
 class PPO:
     def __init__(self, model: ActorCritic, cfg: PPOConfig):
         self.model, self.cfg = model, cfg
+        model.set_grad_dtype(grad_dtype(cfg.backward_precision))
         self.optimizer = torch.optim.Adam(parameter_groups(model), lr=cfg.learning_rate)
         self.learning_rate = cfg.learning_rate
         self.apply_learning_rates()
@@ -79,17 +85,19 @@ class PPO:
             self.learning_rate = min(1e-3, self.learning_rate * 1.5)
         self.apply_learning_rates()
 
-    def update(self, storage: RolloutStorage) -> dict[str, float]:
+    def update(self, storage: RolloutStorage, clock: Optional[PhaseClock] = None) -> dict[str, float]:
         cfg, model = self.cfg, self.model
+        clock = clock or PhaseClock()
         stats = {"policy_loss": 0.0, "value_loss": 0.0, "kl": 0.0, "clip_fraction": 0.0}
         skipped = 0
         count = 0
         epoch_kl: list[float] = []
+        clock.mark()
         for obs, actions, old_log_probs, old_values, adv, returns in storage.minibatches(cfg.num_minibatches,
                                                                                            cfg.epochs):
+            clock.lap("update_gather")
             obs_n = model.normalizer(obs)
-            dist = model.distribution(obs_n)
-            log_probs = dist.log_prob(actions).sum(-1)
+            log_probs = model.log_prob(obs_n, actions)
             values = model.critic(obs_n).squeeze(-1)
             with torch.no_grad():
                 ratio_log = log_probs - old_log_probs
@@ -99,15 +107,19 @@ class PPO:
             policy_loss = -surrogate.mean()
             clipped = old_values + torch.clamp(values - old_values, -cfg.clip, cfg.clip)
             value_loss = torch.max((values - returns) ** 2, (clipped - returns) ** 2).mean()
-            entropy = dist.entropy().sum(-1).mean()
-            loss = policy_loss + cfg.value_coef * value_loss - cfg.entropy_coef * entropy
+            loss = policy_loss + cfg.value_coef * value_loss
+            if cfg.entropy_coef:
+                loss = loss - cfg.entropy_coef * model.entropy()
+            clock.lap("update_forward")
             self.optimizer.zero_grad()
             loss.backward()
+            clock.lap("update_backward")
             grad_norm = nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
             if not (torch.isfinite(loss) and torch.isfinite(grad_norm)):
                 # One bad sample (an overflowing ratio, a non-finite input) would make
                 # every weight NaN for good: skip this minibatch's step and count it.
                 skipped += 1
+                clock.lap("update_optimizer")
                 continue
             # The KL schedule reads only minibatches that were learned from.
             epoch_kl.append(float(kl))
@@ -120,6 +132,7 @@ class PPO:
             stats["kl"] += float(kl)
             stats["clip_fraction"] += float(((ratio - 1).abs() > cfg.clip).float().mean())
             count += 1
+            clock.lap("update_optimizer")
         out = {k: v / max(count, 1) for k, v in stats.items()}
         out["skipped_minibatches"] = skipped
         out["learning_rate"] = self.learning_rate

@@ -8,6 +8,7 @@ all sensors in bulk, so observations need no per-world Python. Measured on the
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass
 from typing import Optional
 
@@ -73,6 +74,7 @@ class BatchWorld:
         self._models = [m] * num_worlds
         self._ctrl = np.zeros((num_worlds, self.substeps, m.nu))
         self.sensor_layout = self._sensor_layout()
+        self.physics_seconds = 0.0      # wall-clock inside `rollout`, summed (the trainer's time split)
         stand = m.key("stand").id
         mujoco.mj_resetDataKeyframe(m, self._scratch, stand)
         mujoco.mj_forward(m, self._scratch)
@@ -109,8 +111,10 @@ class BatchWorld:
     def step(self, ctrl: np.ndarray) -> None:
         """Advance every world one control step with actuator targets `ctrl` (N, nu), MuJoCo order."""
         self._ctrl[:] = ctrl[:, None, :]
+        start = time.perf_counter()
         self._rollout.rollout(self._models, self._datas, self.state, self._ctrl, nstep=self.substeps,
                               state=self._state_out, sensordata=self._sensor_out, skip_checks=True)
+        self.physics_seconds += time.perf_counter() - start
         self.state[:] = self._state_out[:, -1]
         self.sensors[:] = self._sensor_out[:, -1]
 

@@ -20,26 +20,35 @@ from .rotations import heading, quat_mul, quat_rotate, rotate_yaw, tangent_norma
 
 
 class ObservationBuilder:
-    def __init__(self, layout: BobLayout, sensors: SensorLayout, ref: ReferenceTrack):
+    def __init__(self, layout: BobLayout, sensors: SensorLayout, ref: ReferenceTrack | None):
         self.layout, self.s, self.ref = layout, sensors, ref
         j, b = layout.num_joints, len(layout.body_ids)
         self.size = 1 + 6 + 6 + 2 * j + 3 * (b - 1) + 2 + j + 3 + 6
 
-    def build(self, qpos: np.ndarray, qvel: np.ndarray, sensors: np.ndarray, frame: np.ndarray) -> np.ndarray:
-        """From the batched simulator's arrays (MuJoCo qpos/qvel, sensordata)."""
+    def build(self, qpos: np.ndarray, qvel: np.ndarray, sensors: np.ndarray, frame: np.ndarray,
+              targets: dict | None = None) -> np.ndarray:
+        """From the batched simulator's arrays (MuJoCo qpos/qvel, sensordata); `targets`:
+        the reference's next frame where the source is not this builder's one track."""
         lay, s = self.layout, self.s
         a, v = lay.root_qpos, lay.root_qvel
         root_quat = qpos[:, a + 3:a + 7]
-        return self.from_state(root_pos=qpos[:, a:a + 3], root_quat=root_quat,
-                               root_lin_vel=qvel[:, v:v + 3],
-                               root_ang_vel=quat_rotate(root_quat, qvel[:, v + 3:v + 6]),
-                               joint_pos=qpos[:, lay.qpos_idx], joint_vel=qvel[:, lay.qvel_idx],
-                               body_pos=sensors[:, s.body_pos], frame=frame)
+        return self.from_targets(root_pos=qpos[:, a:a + 3], root_quat=root_quat,
+                                 root_lin_vel=qvel[:, v:v + 3],
+                                 root_ang_vel=quat_rotate(root_quat, qvel[:, v + 3:v + 6]),
+                                 joint_pos=qpos[:, lay.qpos_idx], joint_vel=qvel[:, lay.qvel_idx],
+                                 body_pos=sensors[:, s.body_pos],
+                                 targets=next_targets(self.ref, frame) if targets is None else targets)
 
     def from_state(self, root_pos, root_quat, root_lin_vel, root_ang_vel, joint_pos, joint_vel, body_pos,
                    frame) -> np.ndarray:
         """From Bob's state in world terms (what /bob/state carries); velocities in the world frame."""
-        ref = self.ref
+        return self.from_targets(root_pos, root_quat, root_lin_vel, root_ang_vel, joint_pos, joint_vel, body_pos,
+                                 next_targets(self.ref, frame))
+
+    def from_targets(self, root_pos, root_quat, root_lin_vel, root_ang_vel, joint_pos, joint_vel, body_pos,
+                     targets: dict) -> np.ndarray:
+        """The same, with the reference's next frame given (`next_targets`: phase, joint
+        positions, world root position and orientation), as a multi-clip source gives it."""
         n = root_pos.shape[0]
         yaw = -heading(root_quat)
         inv = yaw_quat(yaw)
@@ -47,12 +56,19 @@ class ObservationBuilder:
         lin = rotate_yaw(yaw, root_lin_vel)
         ang = rotate_yaw(yaw, root_ang_vel)
         body = rotate_yaw(yaw, body_pos[:, 1:] - root_pos[:, None, :])
-        i_next, _ = ref.index(frame + 1)
-        phase = 2 * np.pi * ref.phase(frame)
-        ref_root = ref.root_pos[i_next] + ref.offset(frame + 1) - root_pos
-        ref_quat = quat_mul(inv, ref.root_quat[i_next])
+        phase = 2 * np.pi * targets["phase"]
+        ref_root = targets["root_pos"] - root_pos
+        ref_quat = quat_mul(inv, targets["root_quat"])
         return np.concatenate([
             root_pos[:, 2:3], tangent_normal(local_quat), lin, ang,
             joint_pos, 0.1 * joint_vel, body.reshape(n, -1),
             np.cos(phase)[:, None], np.sin(phase)[:, None],
-            ref.joint_pos[i_next], rotate_yaw(yaw, ref_root), tangent_normal(ref_quat)], axis=1)
+            targets["joint_pos"], rotate_yaw(yaw, ref_root), tangent_normal(ref_quat)], axis=1)
+
+
+def next_targets(ref: ReferenceTrack, frame: np.ndarray) -> dict:
+    """What the observation shows of the reference: the phase at absolute `frame`, and
+    its next frame's joint positions and root pose (world frame, cycles carried on)."""
+    i_next, _ = ref.index(frame + 1)
+    return {"phase": ref.phase(frame), "joint_pos": ref.joint_pos[i_next],
+            "root_pos": ref.root_pos[i_next] + ref.offset(frame + 1), "root_quat": ref.root_quat[i_next]}

@@ -1,0 +1,33 @@
+# One policy for the three walk styles (issue: multi-skill policy), the style chosen by
+# a one-hot input in the skill set's order (bob_sim/config/skill_sets/walk_styles.yaml).
+# The selection changes every U[5, 10] s within an episode (the original: a 7.5 s mean);
+# the new clip starts on the frame nearest Bob's pose, placed on him.
+#   ./bob train src/bob_policy/config/train/walk_styles.yaml
+name: walk_styles
+env:
+  selector:
+    skill_set: walk_styles
+    hold_s: [5.0, 10.0]
+  fall_bodies: all_but_feet  # DESIGN.md's fall, as the zombie and stealthy specialists
+  num_envs: 128
+  action_scale: 0.2         # rad per unit action, around the reference pose
+  episode_start_s: 0.5
+  episode_end_s: 20.0
+  episode_anneal_samples: 5.0e6
+ppo:
+  steps_per_env: 32         # 4096 samples per iteration
+  epochs: 5
+  num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
+  gamma: 0.95
+  lam: 0.95
+  learning_rate: 3.0e-4
+  desired_kl: 0.01
+  actor_hidden: [512, 256]
+  critic_hidden: [512, 256]
+  init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
+  backward_precision: auto  # bfloat16 backward where the CPU has it (networks._LowPrecisionGrad)
+run:
+  max_samples: 40.0e6      # the issue's budget (the original: 207 M)
+  max_wall_s: 86400        # counted over resumes
+  seed: 1
+  checkpoint_every: 10
