@@ -507,3 +507,31 @@ def test_a_bad_skill_set_or_selector_is_refused(tmp_path):
         ImitationConfig.from_dict({"selector": {"hold_s": [3.0, 1.0]}})
     with pytest.raises(ValueError, match="no strike"):
         ImitationConfig.from_dict({"selector": {}, "strike": {"limb": "right_foot"}})
+
+
+def test_the_navigate_task_is_one_file_and_a_config_entry():
+    """envs/tasks/navigate.py, named in config: goals around Bob, DeepMimic's reward,
+    the direction and distance in the observation, success within the radius."""
+    cfg = ImitationConfig.from_dict({"clip": "walk", "num_envs": 4, "episode_start_s": 20.0,
+                                     "tasks": [{"kind": "navigate", "distance": [2.0, 5.0], "radius": 0.5}]})
+    env = ImitationEnv(cfg, nthread=1)
+    try:
+        nav = next(t for t in env.tasks if t.name == "navigate")
+        obs = env.reset()
+        assert env.num_obs == env.obs_builder.size + 3
+        a = env.layout.root_qpos
+        dist = np.linalg.norm(nav.goal - env.world.qpos[:, a:a + 2], axis=1)
+        assert np.all((dist >= 2.0) & (dist <= 5.0))
+        np.testing.assert_allclose(obs[:, -1], dist)
+        np.testing.assert_allclose(np.linalg.norm(obs[:, -3:-1], axis=1), 1.0)
+        # A goal under Bob's pelvis is reached at once, and pays the most.
+        nav.goal[0] = env.world.qpos[0, a:a + 2]
+        _, _, _, info = env.step(np.zeros((4, env.num_actions)))
+        assert info["reached"][0] and not info["reached"][1:].any()
+        assert info["terms"]["navigate"][0] > 0.99 > info["terms"]["navigate"][1:].max()
+        # Too far from the goal: the episode fails.
+        nav.goal[1] = env.world.qpos[1, a:a + 2] + [50.0, 0.0]
+        _, _, done, info = env.step(np.zeros((4, env.num_actions)))
+        assert done[1] and info["task_failed"][1] and not info["time_up"][1]
+    finally:
+        env.close()

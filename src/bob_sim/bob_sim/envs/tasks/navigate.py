@@ -1,0 +1,106 @@
+"""Walk to a goal on the ground (DeepMimic's target-location task, `SceneTargetAMP`).
+
+Each world has a goal point on the floor, drawn around Bob's pelvis (a distance in
+`distance`, any bearing) and replaced every U[`resample_s`] s, as DeepMimic's
+target task does. The policy sees the unit direction to the goal in its heading
+frame (2) and the distance (1). Reward, DeepMimic's:
+    0.6 exp(-0.5 d^2) + 0.4 r_vel,   r_vel = 1 within `radius`, else
+    exp(-(4 / v*^2) max(v* - v_com . dir, 0)^2)
+with v* = `speed`: 1 m/s, DeepMimic's, near the walk clip's own 1.1-1.3 m/s, so a
+policy can reach it in the walk's style instead of being pushed to jog. A goal is
+reached (`reached`, once per goal) when the pelvis is within `radius` of it; an
+episode fails when Bob is farther than `fail_distance` from his goal.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...config import from_mapping
+from ..rotations import heading, rotate_yaw
+from . import TaskReward, task
+
+
+@dataclass
+class NavigateConfig:
+    distance: tuple = (0.0, 15.0)         # m from the pelvis, horizontal, when a goal is drawn
+    resample_s: tuple = (5.0, 10.0)       # a new goal every U[a, b] s
+    radius: float = 0.5                   # m: success
+    speed: float = 1.0                    # m/s: v*, the speed toward the goal that pays in full
+    fail_distance: float = 20.0           # m from the goal: the episode fails
+    weight: float = 0.5                   # the task's share of the reward
+
+    @classmethod
+    def parse(cls, kind: str, settings: dict, where: str) -> "NavigateConfig":
+        cfg = from_mapping(cls, settings, f"{where}.{kind}")
+        lo, hi = (float(v) for v in cfg.distance)
+        if not 0 <= lo <= hi or not cfg.radius > 0 or not cfg.speed > 0:
+            raise ValueError(f"{where}.{kind}: distance {list(cfg.distance)}, radius {cfg.radius}, "
+                             f"speed {cfg.speed}: expected 0 <= a <= b, radius > 0, speed > 0")
+        return cfg
+
+
+@task("navigate")
+class NavigatePart:
+    name = "navigate"
+    obs_size = 3
+    parse = staticmethod(NavigateConfig.parse)
+
+    def __init__(self, cfg: NavigateConfig, env):
+        self.cfg = cfg
+        n = env.num_envs
+        self.goal = np.zeros((n, 2))
+        self.left = np.zeros(n, dtype=np.int64)          # steps until the goal is replaced
+        self.reached = np.zeros(n, dtype=bool)
+        self.dt = env.world.control_dt
+
+    def _root(self, env):
+        a = env.layout.root_qpos
+        return env.world.qpos[:, a:a + 3], env.world.qpos[:, a + 3:a + 7]
+
+    def _draw(self, env, idx: np.ndarray) -> None:
+        pos, _ = self._root(env)
+        d = env.rng.uniform(*self.cfg.distance, size=idx.size)
+        bearing = env.rng.uniform(-np.pi, np.pi, size=idx.size)
+        self.goal[idx] = pos[idx, :2] + d[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+        lo, hi = self.cfg.resample_s
+        self.left[idx] = np.maximum(1, np.round(env.rng.uniform(lo, hi, size=idx.size) / self.dt))
+        self.reached[idx] = False
+
+    def reset(self, env, idx: np.ndarray, frames: np.ndarray) -> None:
+        self._draw(env, idx)
+
+    def _to_goal(self, env) -> tuple[np.ndarray, np.ndarray]:
+        pos, _ = self._root(env)
+        delta = self.goal - pos[:, :2]
+        return delta, np.linalg.norm(delta, axis=1)
+
+    def observe(self, env) -> np.ndarray:
+        delta, dist = self._to_goal(env)
+        _, quat = self._root(env)
+        local = rotate_yaw(-heading(quat), np.concatenate([delta, np.zeros((len(dist), 1))], axis=1))[:, :2]
+        direction = local / np.maximum(dist, 1e-6)[:, None]
+        return np.concatenate([direction, dist[:, None]], axis=1)
+
+    def reward(self, env, step) -> TaskReward:
+        c = self.cfg
+        delta, dist = self._to_goal(env)
+        direction = delta / np.maximum(dist, 1e-6)[:, None]
+        toward = (step.bob["com_vel"][:, :2] * direction).sum(1)
+        r_vel = np.exp(-(4.0 / c.speed ** 2) * np.maximum(c.speed - toward, 0.0) ** 2)
+        inside = dist <= c.radius
+        r_vel = np.where(inside, 1.0, r_vel)
+        new = inside & ~self.reached
+        self.reached |= inside
+        return TaskReward(0.6 * np.exp(-0.5 * dist ** 2) + 0.4 * r_vel, c.weight, {"reached": new})
+
+    def failure(self, env) -> np.ndarray:
+        return self._to_goal(env)[1] > self.cfg.fail_distance
+
+    def after_step(self, env, done: np.ndarray) -> dict:
+        self.left -= 1
+        due = np.flatnonzero((self.left <= 0) & ~done)
+        if due.size:
+            self._draw(env, due)
+        return {}
