@@ -33,6 +33,7 @@ from bob_retarget.clip import ClipError, load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim import topics
 from bob_sim.ros_convert import body_rows, event_msg
+from bob_sim.stopping import StopRequest
 from bob_sim.timing import summary
 
 from .controllers import ClipTracking, LearnedImitation, Observation
@@ -109,21 +110,23 @@ class TaskSync:
 
     def __init__(self):
         self.seen: set[str] = set()         # ids of the TaskGoals received
-        self.watched: set[str] = set()      # ids a state has named
+        self.named = ""                     # the goal the last state answered named
         self.held = None                    # the state waiting
         self._since: Optional[tuple[tuple, float]] = None    # (what is waited for, wall-clock) since when
 
     def wait_for(self, goal_id: str, pursued: Optional[str]) -> str:
-        """"" to answer the state now, "goal" or "end" to wait, "late" to answer anyway."""
+        """"" to answer the state now, "goal" or "end" to wait, "late" to answer anyway.
+        An end is waited for only where the state before named the pursued goal: one the
+        simulator replaced by another (a goal this node does not pursue, say) ends without
+        an event, and waiting for one stalled each such state MAX_WAIT_S (the soak's flood)."""
         why = ""
         if goal_id and goal_id not in self.seen:
             why = "goal"
-        elif pursued and pursued in self.watched and not goal_id:
+        elif pursued and pursued == self.named and not goal_id:
             why = "end"
         if not why:
             self._since = None
-            if goal_id:
-                self.watched.add(goal_id)
+            self.named = goal_id
             return ""
         now = time.monotonic()
         key = (why, goal_id if why == "goal" else pursued)
@@ -132,7 +135,7 @@ class TaskSync:
         if now - self._since[1] > self.MAX_WAIT_S:
             self._since = None
             self.seen.add(goal_id)
-            self.watched.discard(pursued)
+            self.named = goal_id
             return "late"
         return why
 
@@ -179,6 +182,7 @@ class PolicyNode(Node):
         self._early = EarlyInputs(self.dt)    # selections and goals sent on a state not answered yet
         self._task = TaskSync()               # a state waits for the goal messages it names
         self._feet = None
+        self.stop = StopRequest().install()     # signals end the spin between callbacks
         self.get_logger().info(f"controller {self.controller.name}")
 
     # -- skills ------------------------------------------------------------------------
@@ -276,6 +280,10 @@ class PolicyNode(Node):
                 elif why:
                     self._task.held = msg
                     return
+                # A state waiting here is answered by this one (lock-step re-sends it; in real
+                # time a newer one came): answered later, it would look like a step back, a new
+                # episode (the soak's flood of goals restarted the walk mid-episode this way).
+                self._task.held = None
                 s = self.skill_state(msg)
                 for m in self._early.take_goal(msg.goal_id) + self._early.due(s.time):
                     self._select(m) if isinstance(m, SkillSelect) else self._goal(m)
@@ -373,7 +381,8 @@ def _report(node: PolicyNode) -> None:
 
 
 def main(args=None) -> int:
-    return run_node(PolicyNode, "bob_policy", args, on_exit=_report, after_start=_freeze)
+    return run_node(PolicyNode, "bob_policy", args, on_exit=_report, after_start=_freeze,
+                    until=lambda n: n.stop.requested)
 
 
 if __name__ == "__main__":

@@ -432,6 +432,10 @@ class SkillManager:
             self.placement = Placement(s.time, s.time)
             self._announce(s, result)
         else:
+            # Matched on Bob's pose, whatever ran before: the last episode's placement is not
+            # kept (as a switch between two skills on one clip keeps it), since the episode's
+            # clock started again (a `default` reset at t=20.5 s kept the walk "at frame -615").
+            self.current = None
             self._switch(self.initial, s, result)
         self.wanted_since = self.wanted_at = s.time      # a switch still wanted waits from the episode's start
 

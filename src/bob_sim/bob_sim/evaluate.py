@@ -8,6 +8,9 @@ In the strike app the ghost is the running skill's clip, placed where the skill
 started (/bob/reference), so this is the error against the selected clip.
 Events (falls, hits, rejections) come from /bob/events; the skill timeline and
 the strike attempts (bob_sim.timeline) from them, /bob/reference and /task_goal.
+A run with several episodes (resets, a restarted simulator; /bob/state says) is
+reported in total and per episode, on the run's time (bob_sim.timeline.RunClock);
+its plots break at the episodes' boundaries.
 """
 from __future__ import annotations
 
@@ -22,7 +25,7 @@ from . import topics
 from .bag import bag_summary, read_bag
 from .bag_view import _compose, _stamp, _tf_matrix
 from .tasks import EventType
-from .timeline import (EventRecord, ReferenceRecord, skill_segments, skills_summary, strike_attempts,
+from .timeline import (EventRecord, ReferenceRecord, RunClock, skill_segments, skills_summary, strike_attempts,
                        strike_summary)
 
 BODIES = ("pelvis", "torso", "head", "right_thigh", "right_shin", "right_foot", "right_upper_arm",
@@ -41,19 +44,22 @@ def _heading_frame(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @dataclass
 class RunReport:
     bag: str
-    steps: int
-    sim_seconds: float
+    steps: int                                              # over the whole run, every episode
+    sim_seconds: float                                      # simulated seconds over the whole run
     wall_seconds: float
     tracking_error_cm: dict = field(default_factory=dict)   # global / root_relative: mean, max
     events: dict = field(default_factory=dict)
     rejected: list = field(default_factory=list)
     falls: int = 0
-    falls_at: list = field(default_factory=list)            # simulated s
-    respawns_at: list = field(default_factory=list)         # simulated s: put back on his feet after a fall
+    falls_at: list = field(default_factory=list)            # run time (s)
+    respawns_at: list = field(default_factory=list)         # run time (s): put back on his feet after a fall
     skills: dict = field(default_factory=dict)              # timeline, per skill (time, controller, error)
     strike: dict = field(default_factory=dict)              # attempts, hits, hit rate, time to hit
     notes: list = field(default_factory=list)               # what a reader must know (stand-ins)
-    series: dict = field(default_factory=dict, repr=False)  # time, global, root_relative (cm)
+    # Per episode (a reset or a restarted simulator starts one): where it lies on the run's
+    # time, its steps, seconds, tracking error, falls and strikes.
+    episodes: list = field(default_factory=list)
+    series: dict = field(default_factory=dict, repr=False)  # time (run time), global, root_relative (cm), episode
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -61,39 +67,43 @@ class RunReport:
         return d
 
 
+def _tracking(err_global, err_local) -> dict:
+    if not len(err_global):
+        return {}
+    return {"global": {"mean": float(np.mean(err_global)), "max": float(np.max(err_global))},
+            "root_relative": {"mean": float(np.mean(err_local)), "max": float(np.max(err_local))},
+            "frames": len(err_global)}
+
+
 def evaluate_bag(bag: Path) -> RunReport:
+    """The run in a bag. Times in the report are on the run's time (bob_sim.timeline.RunClock):
+    simulated seconds since the run began, each episode after the one before it."""
     summary = bag_summary(bag)
     edges: dict = {}
-    times, err_global, err_local = [], [], []
+    errors = []                         # (stamp, receive time, global cm, root-relative cm)
     events: Counter = Counter()
     rejected = []
-    records: list[EventRecord] = []
-    references: list[ReferenceRecord] = []
+    raw_events, raw_references = [], []     # (stamp, receive time, message)
     goals: dict = {}
-    steps = 0
-    sim_end = 0.0
+    states = []                             # (episode, step, stamp, receive time)
     wanted = [t.name for t in (topics.TF, topics.EVENTS, topics.STATE, topics.REFERENCE, topics.TASK_GOAL)
               if t.name in summary.topics]
-    for topic, _type, _t, msg in read_bag(bag, wanted):
+    for topic, _type, recv, msg in read_bag(bag, wanted):
         if topic == topics.EVENTS.name:
             name = EventType(msg.type).name if msg.type in EventType._value2member_map_ else str(msg.type)
             events[name] += 1
             if msg.type == EventType.REJECTED:
                 rejected.append(msg.detail)
-            p = msg.position
-            records.append(EventRecord(_stamp(msg.header.stamp), msg.type, msg.source, msg.goal_id, msg.detail,
-                                       float(msg.value), (p.x, p.y, p.z)))
+            raw_events.append((_stamp(msg.header.stamp), recv, msg))
             continue
         if topic == topics.REFERENCE.name:
-            references.append(ReferenceRecord(_stamp(msg.header.stamp), msg.skill, msg.controller,
-                                              bool(msg.stand_in), msg.clip))
+            raw_references.append((_stamp(msg.header.stamp), recv, msg))
             continue
         if topic == topics.TASK_GOAL.name:
             goals[msg.id] = (msg.limb, (msg.position.x, msg.position.y, msg.position.z))
             continue
         if topic == topics.STATE.name:
-            steps = max(steps, msg.step)
-            sim_end = max(sim_end, _stamp(msg.header.stamp))
+            states.append((msg.episode, msg.step, _stamp(msg.header.stamp), recv))
             continue
         for tr in msg.transforms:
             edges[tr.child_frame_id] = (tr.header.frame_id, _tf_matrix(tr))
@@ -106,27 +116,56 @@ def evaluate_bag(bag: Path) -> RunReport:
         o1, r1 = _heading_frame(poses["pelvis"])
         o2, r2 = _heading_frame(poses[ref + "pelvis"])
         local = np.linalg.norm((sim - o1) @ r1 - (kin - o2) @ r2, axis=1)
-        times.append(_stamp(msg.transforms[0].header.stamp))
-        err_global.append(np.linalg.norm(sim - kin, axis=1).mean() * 100)
-        err_local.append(local.mean() * 100)
-    tracking = {}
-    if times:
-        tracking = {"global": {"mean": float(np.mean(err_global)), "max": float(np.max(err_global))},
-                    "root_relative": {"mean": float(np.mean(err_local)), "max": float(np.max(err_local))},
-                    "frames": len(times)}
-    segments = skill_segments(records, references, sim_end)
-    series = {"time": times, "global": err_global, "root_relative": err_local}
+        errors.append((_stamp(msg.transforms[0].header.stamp), recv, np.linalg.norm(sim - kin, axis=1).mean() * 100,
+                       local.mean() * 100))
+
+    clock = RunClock(states)
+    records = []
+    for t, recv, msg in raw_events:
+        p = msg.position
+        records.append(EventRecord(clock.run_time(t, recv), msg.type, msg.source, msg.goal_id, msg.detail,
+                                   float(msg.value), (p.x, p.y, p.z)))
+    references = [ReferenceRecord(clock.run_time(t, recv), m.skill, m.controller, bool(m.stand_in), m.clip)
+                  for t, recv, m in raw_references]
+    placed = sorted((clock.run_time(t, recv), clock.episode_of(t, recv), g, r) for t, recv, g, r in errors)
+    times = [p[0] for p in placed]
+    err_global, err_local = [p[2] for p in placed], [p[3] for p in placed]
+    run_end = clock.end if clock.episodes else max(times, default=0.0)
+    segments = skill_segments(records, references, run_end, clock.boundaries)
+    series = {"time": times, "global": err_global, "root_relative": err_local, "episode": [p[1] for p in placed]}
     skills = skills_summary(segments, times, {"global": err_global, "root_relative": err_local}) if segments else {}
     attempts = strike_attempts(records, segments, goals)
     strike = strike_summary(attempts) if attempts else {}
     notes = [f"skill {s} is a stand-in (clip tracking, not a trained policy): hits and tracking error "
              "measure the stand-in, not the skill" for s in skills.get("stand_ins", [])]
-    return RunReport(bag=str(bag), steps=steps, sim_seconds=sim_end, wall_seconds=summary.duration_ns / 1e9,
-                     tracking_error_cm=tracking, events=dict(events), rejected=rejected,
-                     falls=events.get("FALL", 0),
-                     falls_at=[r.time for r in records if r.type == EventType.FALL],
+    if len(clock.episodes) > 1:
+        notes.append(f"{len(clock.episodes)} episodes (resets or a restarted simulator): times are on the run's "
+                     "time, each episode after the one before; `episodes` has each one's numbers")
+    falls_at = [r.time for r in records if r.type == EventType.FALL]
+    return RunReport(bag=str(bag), steps=sum(e.steps for e in clock.episodes),
+                     sim_seconds=sum(e.seconds for e in clock.episodes), wall_seconds=summary.duration_ns / 1e9,
+                     tracking_error_cm=_tracking(err_global, err_local), events=dict(events), rejected=rejected,
+                     falls=len(falls_at), falls_at=falls_at,
                      respawns_at=[r.time for r in records if r.type == EventType.RESPAWN],
-                     skills=skills, strike=strike, notes=notes, series=series)
+                     skills=skills, strike=strike, notes=notes,
+                     episodes=_per_episode(clock, placed, records, attempts), series=series)
+
+
+def _per_episode(clock: RunClock, placed: list, records: list, attempts: list) -> list[dict]:
+    out = []
+    last = len(clock.episodes) - 1
+    for i, e in enumerate(clock.episodes):
+        lo, hi = e.start - 1e-9, e.end + 1e-9
+        inside = (lambda t: lo <= t < e.end - 1e-9) if i < last else (lambda t: lo <= t <= hi)
+        mine = [p for p in placed if p[1] == i]
+        set_here = [a for a in attempts if inside(a.set_at)]
+        out.append({"episode": e.number, "start": e.start, "end": e.end, "seconds": e.seconds, "steps": e.steps,
+                    "states": e.states, "stamps": [e.first_stamp, e.last_stamp],
+                    "tracking_error_cm": _tracking([p[2] for p in mine], [p[3] for p in mine]),
+                    "falls": sum(r.type == EventType.FALL and inside(r.time) for r in records),
+                    "respawns": sum(r.type == EventType.RESPAWN and inside(r.time) for r in records),
+                    "strikes": {"attempts": len(set_here), "hits": sum(a.outcome == "hit" for a in set_here)}})
+    return out
 
 
 def write_report(report: RunReport, out: Path) -> dict[str, Path]:
@@ -140,10 +179,13 @@ def write_report(report: RunReport, out: Path) -> dict[str, Path]:
     paths = {"report": out / "report.json"}
     paths["report"].write_text(json.dumps(report.to_json(), indent=2) + "\n")
     if report.series.get("time"):
+        from .timeline_plot import broken_series, mark_episodes
+        lines = broken_series(report.series)
         fig, ax = plt.subplots(figsize=(7, 3), dpi=110)
-        ax.plot(report.series["time"], report.series["global"], label="global")
-        ax.plot(report.series["time"], report.series["root_relative"], label="root-relative")
-        ax.set_xlabel("simulated time (s)")
+        ax.plot(lines["time"], lines["global"], label="global")
+        ax.plot(lines["time"], lines["root_relative"], label="root-relative")
+        mark_episodes(ax, report)
+        ax.set_xlabel("simulated time over the run (s)")
         ax.set_ylabel("tracking error (cm)")
         ax.set_title("Mean body-position error against the reference clip")
         ax.grid(alpha=0.3)

@@ -12,6 +12,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from .apps import App
+from .runner import STOPPED_LAST, STOPPED_LAST_GRACE
 
 
 def _node_action(spec) -> Node:
@@ -21,8 +22,11 @@ def _node_action(spec) -> Node:
         from ament_index_python.packages import get_package_share_directory
         pkg, rel = params.pop("__rviz_config").split("/", 1)
         arguments = ["-d", f"{get_package_share_directory(pkg)}/{rel}"]
+    # The recorder takes in what is still on its way after SIGINT before it closes its bag
+    # (bob_sim.recorder_node): launch's SIGTERM comes only after the runner's grace, not 5 s.
+    extra = {"sigterm_timeout": str(STOPPED_LAST_GRACE)} if spec.executable in STOPPED_LAST else {}
     return Node(package=spec.package, executable=spec.executable, name=spec.name, output="screen",
-                parameters=[params] if params else [], arguments=arguments)
+                parameters=[params] if params else [], arguments=arguments, **extra)
 
 
 def launch_description(app: App) -> LaunchDescription:

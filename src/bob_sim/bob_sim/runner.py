@@ -4,9 +4,13 @@
 
 Each node is its installed executable (install/<pkg>/lib/<pkg>/<exe>) with its
 parameters in a generated params file and its output prefixed by its name. The
-app ends when a required node exits (the simulator, after `duration`) or on
-Ctrl-C; the other nodes then get SIGINT (the recorder closes its bag) and, if
-they linger, SIGTERM and SIGKILL.
+app ends when a required node exits (the simulator, after `duration`), on Ctrl-C,
+or when the runner itself gets SIGTERM (`kill PID`, what a process manager sends)
+or SIGHUP (its terminal closed): each node then gets SIGINT and is waited for
+(the recorder last, so its bag holds every node's last messages, then closes)
+and, if one lingers, SIGTERM and SIGKILL. The nodes run in sessions of their own
+(a Ctrl-C in the terminal reaches the runner alone), so the runner passes every
+stop on; it exits 128 + the signal's number after a signal.
 """
 from __future__ import annotations
 
@@ -27,6 +31,24 @@ from .apps import APPS, NodeSpec, parse_launch_args
 
 class LaunchError(RuntimeError):
     pass
+
+
+class Stopped(Exception):
+    """The runner was asked to stop by a signal (SIGINT comes as KeyboardInterrupt)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_stopped(signum, _frame) -> None:
+    raise Stopped(signum)
+
+
+# Nodes stopped after the others, once those are gone: the recorder takes their last messages,
+# given up to STOPPED_LAST_GRACE s for it (it may run seconds behind on a loaded machine).
+STOPPED_LAST = ("recorder_node",)
+STOPPED_LAST_GRACE = 65.0
 
 
 def executable(spec: NodeSpec) -> Path:
@@ -67,6 +89,13 @@ def run_app(name: str, args: dict[str, str], log=sys.stderr, grace: float = 10.0
     tmp = tempfile.TemporaryDirectory(prefix="bob-launch-")
     running: list[Running] = []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # SIGTERM and SIGHUP stop the app as Ctrl-C does (signal handlers can only be set on
+    # the main thread: run on another, as the tests do, the caller stops it).
+    handled = threading.current_thread() is threading.main_thread()
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)} if handled else {}
+    for s in previous:
+        if s != signal.SIGINT:
+            signal.signal(s, _raise_stopped)
     try:
         for spec, path in zip(specs, paths):
             params_file = Path(tmp.name) / f"{spec.name}.yaml"
@@ -91,14 +120,31 @@ def run_app(name: str, args: dict[str, str], log=sys.stderr, grace: float = 10.0
                 break
             time.sleep(0.05)
     except KeyboardInterrupt:
-        status = 130
+        status = 128 + signal.SIGINT
+        log.write("[launch] SIGINT: stopping the nodes\n")
+    except Stopped as stop:
+        status = 128 + stop.signum
+        log.write(f"[launch] {stop}: stopping the nodes\n")
     finally:
-        _stop(running, grace, log)
-        tmp.cleanup()
+        # Stopping is not cut short by another signal: a second one is noted and ignored.
+        for s in previous:
+            signal.signal(s, lambda signum, _f: log.write(f"[launch] {signal.Signals(signum).name} "
+                                                          "while stopping: still stopping\n"))
+        try:
+            first = [r for r in running if r.spec.executable not in STOPPED_LAST]
+            _stop(first, grace, log)
+            _stop([r for r in running if r not in first], max(grace, STOPPED_LAST_GRACE), log)
+            for r in running:
+                r.thread.join(timeout=1.0)
+            tmp.cleanup()
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
     return status
 
 
 def _stop(running: list[Running], grace: float, log) -> None:
+    """SIGINT to each node, then SIGTERM and SIGKILL to those that linger; waits for them."""
     for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 1.0)):
         alive = [r for r in running if r.process.poll() is None]
         if not alive:
@@ -113,8 +159,6 @@ def _stop(running: list[Running], grace: float, log) -> None:
             time.sleep(0.05)
         if sig != signal.SIGINT:
             log.write(f"[launch] sent {sig.name} to {[r.spec.name for r in alive]}\n")
-    for r in running:
-        r.thread.join(timeout=1.0)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,6 +24,7 @@ from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, StepDone,
 from . import topics
 from .placement import Placement
 from .script import Script, ScriptError, target_position
+from .stopping import StopRequest
 from .strike_points import drift, next_strike
 
 
@@ -46,6 +47,7 @@ class ScriptNode(Node):
         self._tracks: dict = {}
         self._root = None                   # Bob's pelvis in the last state
         self._model = None
+        self.stop = StopRequest().install()     # signals end the spin between callbacks
         self.get_logger().info(f"script {self.script.source}: {len(self.script.actions)} actions")
 
     def on_reference(self, msg: ReferenceMotion) -> None:
@@ -129,7 +131,7 @@ class ScriptNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(ScriptNode, "bob_script", args)
+    return run_node(ScriptNode, "bob_script", args, until=lambda n: n.stop.requested)
 
 
 if __name__ == "__main__":

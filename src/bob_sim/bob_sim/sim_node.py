@@ -20,17 +20,41 @@ Modes:
   goes away is no longer waited for).
 - realtime: steps on a wall-clock timer at the control rate with the latest
   command (zero-order hold), times `realtime_factor`.
-Bad input (a NaN or wrong-length command, an unknown reset mode, a bad goal, a
-missing clip) is refused with a logged reason and a REJECTED event; the
-simulation keeps running.
+Bad input (a NaN or wrong-length command, a target more than `command_margin`
+rad past its joint's range, an unknown reset mode, a bad goal, a missing clip)
+is refused with a logged reason and a REJECTED event, and the last valid command
+is kept; the simulation keeps running. Targets past a range by less than the
+margin are clipped to it and counted (a log line at most once a simulated second).
+
+Faults and lifecycle:
+- A dead controller. Once a controller has answered, no command for
+  `command_timeout` wall seconds (default 1 in real time, twice the policy node's
+  longest wait on a state; 5 in lock-step, where a loaded machine can stall a step
+  that long; 0: never) declares it lost: a
+  warning and a TIMEOUT event with no goal id. The declared safe behaviour is to
+  *hold the last PD targets* (the servos keep the last valid command: in real time
+  physics goes on with it, in lock-step nothing moves until a command comes). The
+  first command after that is answered with a fresh start the user can see: a reset
+  (`default`, below; a RESET event saying why), never a run on with Bob fallen.
+- `/bob/reset` mode `default`: with a reference clip (the app's start clip: in the
+  strike app the initial skill's), Bob on that clip's first frame at the origin,
+  its pose and velocities, as each run starts; the policy node recognises him on
+  its initial skill's reference there and carries on from it. Without a clip, the
+  rest pose ("stand" keyframe). Mode `clip` is unchanged.
+- `duration` counts simulated time over the whole run (every episode), not since
+  the last reset.
+- SIGINT, SIGTERM and SIGHUP end the node between callbacks (bob_sim.stopping):
+  no timer publishes into a context already shut down.
 """
 from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -52,6 +76,7 @@ from bob_description.ros_tf import TfTree, point, quaternion, stamp, stamp_to_se
 from .placement import Placement
 from .ros_convert import StateMessages, event_msg, floats
 from .simulator import BobSimulator, CommandError
+from .stopping import StopRequest
 from .tasks import Event, EventType, Goal, GoalError, GoalType
 from .world import WorldConfig
 
@@ -80,11 +105,19 @@ class SimNode(Node):
         # Lock-step also waits for these nodes' StepDone (comma-separated names): a script
         # node outside the loop would otherwise trail a fast simulator by seconds.
         self.declare_parameter("wait_for_done", "")
+        # A command with a target further than this (rad) past its joint's range is refused.
+        self.declare_parameter("command_margin", 0.5)
         p = lambda name: self.get_parameter(name).value  # noqa: E731
 
         self.mode = p("mode")
         if self.mode not in ("lockstep", "realtime"):
             raise ValueError(f"parameter mode must be 'lockstep' or 'realtime', got {self.mode!r}")
+        # Wall seconds without a command before the controller counts as lost (0: never). Over
+        # the policy node's longest wait on a state (0.5 s for a goal message it names: TaskSync).
+        self.declare_parameter("command_timeout", 1.0 if self.mode == "realtime" else 5.0)
+        self.command_timeout = _non_negative("command_timeout", p("command_timeout"))
+        self.command_margin = _non_negative("command_margin", p("command_margin"))
+        self.stop = StopRequest().install()
         self.duration = float(p("duration"))
         self.publish_reference = bool(p("publish_reference"))
         config = WorldConfig.load(p("world_config") or None)
@@ -100,8 +133,16 @@ class SimNode(Node):
             self._reject(f"root_mode 'reference' needs a reference clip; using 'free'")
             root_mode = "free"
         self.sim = BobSimulator(config, root_mode=root_mode, reference=clip)
+        self.home_clip = clip               # where a `default` reset puts Bob: its first frame
         reset_mode = p("reset_mode") if clip is not None else "default"
         self._pending_events.append(self.sim.reset(reset_mode))
+        self.run_steps = 0                  # steps over the whole run, every episode (duration)
+        self.clipped = ClipCount()
+        # Liveness: wall time of the first state no command has answered since (None: answered).
+        self._unanswered_since: Optional[float] = None
+        self._answered = False              # a controller has answered at all
+        self._suspect = False               # over the timeout at the last check
+        self._lost_since: Optional[float] = None
 
         self.urdf_text = default_urdf_path().read_text()
         self.kin = UrdfKinematics(self.urdf_text)
@@ -182,7 +223,7 @@ class SimNode(Node):
 
     def _targets_from(self, msg: JointCommand) -> np.ndarray:
         if not msg.joint_names:
-            return self.sim.validate_command(msg.positions)
+            return self.sim.validate_command(msg.positions, self.command_margin)
         if len(msg.joint_names) != len(msg.positions):
             raise CommandError(f"{len(msg.joint_names)} joint names but {len(msg.positions)} positions")
         unknown = [n for n in msg.joint_names if n not in self._index]
@@ -190,16 +231,19 @@ class SimNode(Node):
             raise CommandError(f"unknown joints {unknown[:4]}")
         targets = self.targets.copy()
         targets[[self._index[n] for n in msg.joint_names]] = msg.positions
-        return self.sim.validate_command(targets)
+        return self.sim.validate_command(targets, self.command_margin)
 
     def on_command(self, msg: JointCommand) -> None:
         if self.done or (self.mode == "lockstep" and not self._started):
             return
+        if self._started and self._controller_answers():
+            return
         try:
             targets = self._targets_from(msg)
         except CommandError as exc:
-            self._reject(f"command for step {msg.step}: {exc}")
+            self._reject(f"command for step {msg.step}: {exc}; keeping the last valid one")
             return
+        self._count_clipped(targets)
         self.targets = targets
         if self.mode == "lockstep":
             if msg.step != self.sim.step_count:
@@ -207,6 +251,46 @@ class SimNode(Node):
             self._commanded = msg.step
             self._needs_reference = msg.after_reference
             self._step_if_ready()
+
+    def _controller_answers(self) -> bool:
+        """A command came (valid or not: the controller is there). True when it ends a
+        loss: the simulator has reset, and the command, an answer to a state of the
+        episode before, is not taken."""
+        now = time.monotonic()
+        self._unanswered_since, self._answered, self._suspect = None, True, False
+        if self._lost_since is None:
+            return False
+        gone, self._lost_since = now - self._lost_since, None
+        self.get_logger().warning(f"a controller answers again, {gone:.2f} s after it was declared lost: "
+                                  "a fresh start (reset)")
+        self._reset("default", why=f"the controller came back after {gone:.2f} s lost")
+        return True
+
+    def _check_controller(self, now: float) -> None:
+        """Declare the controller lost once no command has answered a state for
+        `command_timeout` s, seen on two checks in a row (a command queued behind
+        this timer, as after a stall of this process, gets its turn in between)."""
+        since = self._unanswered_since
+        over = (self.command_timeout > 0 and self._answered and self._lost_since is None
+                and since is not None and now - since > self.command_timeout)
+        if not over or not self._suspect:
+            self._suspect = over
+            return
+        self._suspect, self._lost_since = False, now
+        hold = ("holding Bob's last PD targets while physics goes on" if self.mode == "realtime"
+                else "Bob holds still (lock-step waits for a command)")
+        why = (f"controller lost: no command for {now - since:.2f} s (command_timeout {self.command_timeout:g} s); "
+               f"{hold}; a controller that answers again gets a reset")
+        self.get_logger().warning(why)
+        self.pub_events.publish(event_msg(Event(EventType.TIMEOUT, why), self.sim.time, SOURCE))
+
+    def _count_clipped(self, targets: np.ndarray) -> None:
+        past = self.sim.range_excess(targets)
+        if not past.any():
+            return
+        self.clipped.add(past, self.joint_names)
+        if self.sim.time - self.clipped.logged_at >= 1.0 or self.clipped.logged_at > self.sim.time:
+            self.get_logger().warning(self.clipped.report(self.sim.time))
 
     def on_step_done(self, msg: StepDone) -> None:
         self._done[msg.node] = (msg.episode, msg.step)
@@ -308,19 +392,40 @@ class SimNode(Node):
     def on_reset(self, request: ResetSim.Request, response: ResetSim.Response):
         try:
             clip = load_clip(resolve_clip(request.clip)) if request.clip else None
-            event = self.sim.reset(request.mode, clip=clip, phase=request.phase)
+            event = self._reset(request.mode, clip=clip, phase=request.phase)
         except (ValueError, ClipError) as exc:
             self._reject(f"reset: {exc}")
             response.success, response.message = False, str(exc)
             response.episode = self.sim.episode
             return response
+        response.success, response.message, response.episode = True, event.detail, self.sim.episode
+        return response
+
+    def _reset(self, mode: str, clip=None, phase: float = 0.0, why: str = "") -> Event:
+        """A new episode (ValueError, nothing changed, for a bad request); its RESET event
+        and first state go out."""
+        if mode == "default" and self.home_clip is not None:
+            # `default`: a state the running skill can carry on from. The rest pose is not
+            # one: no skill was trained to start from it (the trained walk fell 1.2-2.1 s
+            # after such resets, 3 of 3). Bob goes on the app's start clip (the strike app's
+            # initial skill's) at its first frame, at the origin, as every run starts; the
+            # policy node's new episode finds him on its initial skill's reference there and
+            # keeps it (SkillManager._start_episode).
+            self.sim.set_reference(self.home_clip)
+            event = self.sim.reset("clip", phase=0.0)
+            event = replace(event, detail=f"episode {self.sim.episode} (default: {self.home_clip.name} "
+                                          "at its first frame)")
+        else:
+            event = self.sim.reset(mode, clip=clip, phase=phase)
+        if why:
+            event = replace(event, detail=f"{event.detail}: {why}")
         self.targets = self.sim.data.ctrl[self.sim.layout.actuator_idx].copy()
         self._commanded, self._needs_reference = -1, False
         self._state_serial += 1
+        self.get_logger().info(f"reset: {event.detail}")
         self.pub_events.publish(event_msg(event, self.sim.time, SOURCE))
         self.publish_all()
-        response.success, response.message, response.episode = True, event.detail, self.sim.episode
-        return response
+        return event
 
     # -- stepping --------------------------------------------------------------------
     def advance(self) -> None:
@@ -338,9 +443,20 @@ class SimNode(Node):
         if self.scheduled_goal is not None and self.sim.time >= self.scheduled_goal[0] - 1e-9:
             self._set_goal(self.scheduled_goal[1])
         self.publish_all()
-        if self.duration > 0 and self.sim.time >= self.duration - 1e-9:
+        self.run_steps += 1
+        # Simulated time over the whole run: a reset starts the episode's clock again, not the run's.
+        if self.duration > 0 and self.run_steps * self.sim.control_dt >= self.duration - 1e-9:
             self.done = True
-            self.get_logger().info(f"reached duration {self.duration:g} s after {self.sim.step_count} steps")
+            self.get_logger().info(f"reached duration {self.duration:g} s after {self.run_steps} steps "
+                                   f"(episode {self.sim.episode}, step {self.sim.step_count})")
+
+    def finished(self) -> bool:
+        """The spin loop's end: the duration reached, or a stop signal (then no callback
+        steps or publishes any more, and the node shuts down between callbacks)."""
+        if self.stop.requested and not self.done:
+            self.done = True
+            self.get_logger().info(f"{self.stop.signal}: stopping after {self.run_steps} steps")
+        return self.done
 
     def on_realtime_tick(self) -> None:
         if self._started and not self.done:
@@ -350,6 +466,8 @@ class SimNode(Node):
         if self.done:
             return
         now = time.monotonic()
+        if self._started:
+            self._check_controller(now)
         if self._done_names:
             before = len(self._done_alive)
             self._refresh_done_nodes()
@@ -431,6 +549,8 @@ class SimNode(Node):
         s = s or self.sim.state()
         self.pub_state.publish(self.state_messages.fill(s))
         self._last_publish_wall = time.monotonic()
+        if self._unanswered_since is None:
+            self._unanswered_since = self._last_publish_wall
 
     def publish_markers(self) -> None:
         t = stamp(self.sim.time)
@@ -467,12 +587,61 @@ class SimNode(Node):
         self.pub_markers.publish(MarkerArray(markers=markers))
 
 
+class ClipCount:
+    """Targets clipped to their joint ranges (past them by less than `command_margin`):
+    counted, and reported at most once a simulated second."""
+
+    def __init__(self):
+        self.commands = self.targets = 0               # since the start
+        self.recent = 0                                # commands since the last report
+        self.worst = 0.0                               # rad past, since the last report
+        self.joints: set = set()
+        self.logged_at = -float("inf")
+
+    def add(self, past: np.ndarray, names) -> None:
+        self.commands += 1
+        self.recent += 1
+        self.targets += int(np.count_nonzero(past))
+        self.worst = max(self.worst, float(past.max()))
+        self.joints.update(names[i] for i in np.flatnonzero(past))
+
+    def report(self, now: float) -> str:
+        line = (f"clipped to the joint ranges: {self.recent} command(s) since the last report, up to "
+                f"{self.worst:.3f} rad past ({', '.join(sorted(self.joints)[:4])}); {self.commands} commands, "
+                f"{self.targets} targets in all")
+        self.recent, self.worst, self.joints, self.logged_at = 0, 0.0, set(), now
+        return line
+
+
+def _non_negative(name: str, value) -> float:
+    v = float(value)
+    if not v >= 0.0:
+        raise ValueError(f"parameter {name} must be >= 0, got {value!r}")
+    return v
+
+
 def _listened(pub) -> bool:
     return pub.get_subscription_count() > 0
 
 
+def _finish(node: SimNode, wait_s: float = 5.0) -> None:
+    # What was published last reaches every reliable subscriber before this process goes (a
+    # recorder that runs behind would lose the run's last steps with the writer), at most wait_s.
+    end = time.monotonic() + wait_s
+    for pub in (node.pub_state, node.pub_events, node.pub_tf, node.pub_joints, node.pub_clock, node.pub_markers,
+                node.pub_ref_joints):
+        try:
+            pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+        except Exception:       # the context already gone (a second Ctrl-C): nothing to wait for
+            break
+    if node.clipped.commands:
+        # print, not the logger: the ROS context may be gone (a second Ctrl-C).
+        print(f"[bob_sim] {node.clipped.commands} commands had targets clipped to the joint ranges "
+              f"({node.clipped.targets} targets)", file=sys.stderr)
+
+
 def main(args=None) -> int:
-    return run_node(SimNode, "bob_sim", args, until=lambda node: node.done)
+    return run_node(SimNode, "bob_sim", args, until=SimNode.finished, on_exit=_finish)
 
 
 if __name__ == "__main__":

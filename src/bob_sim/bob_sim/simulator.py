@@ -179,14 +179,31 @@ class BobSimulator:
         self.data.qvel[v + 3:v + 6] = rot.reshape(3, 3).T @ pose.root_ang_vel
 
     # -- stepping ------------------------------------------------------------------
-    def validate_command(self, targets) -> np.ndarray:
+    def validate_command(self, targets, margin: Optional[float] = None) -> np.ndarray:
+        """The targets as an array; CommandError for a wrong length, NaN or infinity and,
+        with `margin` (rad), a target further than that past its joint's range (a
+        controller gone wrong: step() would clip it to the range and Bob would act on it)."""
         arr = np.asarray(targets, dtype=float)
         if arr.shape != (self.num_joints,):
             raise CommandError(f"command has {arr.size} joint targets, Bob has {self.num_joints}")
         if not np.all(np.isfinite(arr)):
             bad = [self.layout.joint_names[i] for i in np.flatnonzero(~np.isfinite(arr))]
             raise CommandError(f"command has NaN/inf targets for {bad[:4]}")
+        if margin is not None:
+            past = self.range_excess(arr)
+            bad = np.flatnonzero(past > margin)
+            if bad.size:
+                lo, hi = self.layout.joint_range.T
+                shown = ", ".join(f"{self.layout.joint_names[i]} {arr[i]:.3g} (range [{lo[i]:.2f}, {hi[i]:.2f}])"
+                                  for i in bad[:3])
+                raise CommandError(f"{bad.size} targets more than {margin:g} rad past their joint ranges: {shown}"
+                                   + (", ..." if bad.size > 3 else ""))
         return arr
+
+    def range_excess(self, targets: np.ndarray) -> np.ndarray:
+        """Per joint, how far (rad) a target lies past its range; 0 inside it."""
+        lo, hi = self.layout.joint_range.T
+        return np.maximum(np.maximum(lo - targets, targets - hi), 0.0)
 
     def step(self, targets) -> list[Event]:
         """Advance one control step with PD targets (rad, canonical order)."""

@@ -9,11 +9,15 @@ A strike attempt is a strike goal the simulator took (GOAL_SET). It ends with
 the first HIT, FAILED or TIMEOUT for its id, or when another goal replaces it,
 or is still open when the run ends. Hit rate: hits over attempts (open and
 replaced ones count as misses). Time to hit: from GOAL_SET to HIT.
+
+A run can hold several episodes (a reset, a restarted simulator), each with its
+own clock from its start: `RunClock` lays them end to end on the run's time
+(simulated seconds since the run began), and every time here is on it.
 """
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -65,13 +69,98 @@ class Attempt:
     detail: str = ""
 
 
-def skill_segments(events: list[EventRecord], references: list[ReferenceRecord], end: float) -> list[Segment]:
-    """Which skill ran when: one segment per SKILL_CHANGED, with its controller."""
+@dataclass
+class Episode:
+    """One episode of a run: its states' stamps and steps, where it lies on the run's time."""
+    number: int                 # BobState.episode (a restarted simulator counts from 1 again)
+    first_stamp: float
+    last_stamp: float
+    first_step: int
+    last_step: int
+    first_recv: int             # receive times (ns) of its first and last state
+    last_recv: int
+    states: int = 1
+    start: float = 0.0          # run time of its first state
+
+    @property
+    def seconds(self) -> float:
+        return self.last_stamp - self.first_stamp
+
+    @property
+    def steps(self) -> int:
+        return self.last_step - self.first_step
+
+    @property
+    def end(self) -> float:
+        return self.start + self.seconds
+
+
+class RunClock:
+    """The episodes of a run, from its states in the order received (episode, step,
+    stamp, receive time), and the run time of anything stamped in one of them. A new
+    episode begins where the state's episode changes or its step or stamp goes back.
+    The first episode keeps its own stamps; each next one starts where the one before
+    ended. A message stamped t (simulated time, as the simulator stamps all it sends
+    in a step) is placed in the episode with a state stamped t received nearest to it,
+    else the episode whose stamps span t received nearest, else the nearest."""
+
+    KEY = 1e6                   # stamps compared to the microsecond
+
+    def __init__(self, states: list[tuple[int, int, float, int]]):
+        self.episodes: list[Episode] = []
+        self._by_stamp: dict[int, list[tuple[int, int]]] = {}
+        for number, step, t, recv in states:
+            e = self.episodes[-1] if self.episodes else None
+            if e is None or number != e.number or step < e.last_step or t < e.last_stamp - 1e-9:
+                start = e.end if e is not None else t
+                e = Episode(number, t, t, step, step, recv, recv, 0, start)
+                self.episodes.append(e)
+            e.last_stamp, e.last_step, e.last_recv, e.states = t, step, recv, e.states + 1
+            self._by_stamp.setdefault(round(t * self.KEY), []).append((recv, len(self.episodes) - 1))
+
+    @property
+    def end(self) -> float:
+        return self.episodes[-1].end if self.episodes else 0.0
+
+    @property
+    def boundaries(self) -> list[float]:
+        """Run times where an episode gave way to the next."""
+        return [e.start for e in self.episodes[1:]]
+
+    def episode_of(self, t: float, recv: int) -> int:
+        """The index of the episode a message stamped t, received at `recv` (ns), belongs to."""
+        if not self.episodes:
+            return -1
+        same = self._by_stamp.get(round(t * self.KEY))
+        if same:
+            return min(same, key=lambda r: abs(r[0] - recv))[1]
+        spans = [i for i, e in enumerate(self.episodes) if e.first_stamp - 1e-6 <= t <= e.last_stamp + 1e-6]
+        return min(spans or range(len(self.episodes)), key=lambda i: self._recv_distance(i, recv))
+
+    def _recv_distance(self, i: int, recv: int) -> int:
+        e = self.episodes[i]
+        return max(e.first_recv - recv, recv - e.last_recv, 0)
+
+    def run_time(self, t: float, recv: int) -> float:
+        """A stamp on the run's time (unchanged without states)."""
+        i = self.episode_of(t, recv)
+        if i < 0:
+            return t
+        e = self.episodes[i]
+        return e.start + t - e.first_stamp
+
+
+def skill_segments(events: list[EventRecord], references: list[ReferenceRecord], end: float,
+                   breaks: Sequence[float] = ()) -> list[Segment]:
+    """Which skill ran when: one segment per SKILL_CHANGED, with its controller. A segment
+    ends at the next change, or at the first of `breaks` (episode boundaries) after it
+    started: a new episode's skill starts with its own SKILL_CHANGED."""
     changes = sorted((e for e in events if e.type == EventType.SKILL_CHANGED), key=lambda e: e.time)
     refs = sorted(references, key=lambda r: r.time)
     out: list[Segment] = []
     for i, e in enumerate(changes):
         stop = changes[i + 1].time if i + 1 < len(changes) else end
+        stop = min([stop] + [b for b in breaks if b > e.time + 1e-9])
         # The reference sent with the change (same simulated time, same skill).
         ref = next((r for r in refs if r.skill == e.detail and abs(r.time - e.time) < 1e-6), None)
         out.append(Segment(e.detail, e.time, max(stop, e.time), ref.controller if ref else "",

@@ -1,12 +1,34 @@
 """The strike app's picture of a run: tracking error over the skill timeline, with
-strike goals, hits, misses and falls marked (from a RunReport)."""
+strike goals, hits, misses and falls marked (from a RunReport). Times are the
+run's; a run of several episodes has its lines broken and a dashed line at each
+episode's start."""
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 OUTCOME_STYLE = {"hit": ("*", "tab:green", "hit"), "failed": ("X", "tab:red", "failed"),
                  "timeout": ("x", "tab:orange", "timeout"), "replaced": ("x", "tab:gray", "replaced"),
                  "open": ("x", "tab:gray", "open at the end")}
+
+
+def broken_series(series: dict, keys=("global", "root_relative")) -> dict:
+    """The tracking-error series with a gap (NaN) where one episode gives way to the
+    next, so no line joins the end of one to the start of another."""
+    t = np.asarray(series.get("time", []), float)
+    ep = np.asarray(series.get("episode", np.zeros(t.size)), int)
+    cut = np.flatnonzero(np.diff(ep) != 0) + 1 if t.size else np.array([], int)
+    out = {"time": np.insert(t, cut, np.nan)}
+    for k in keys:
+        out[k] = np.insert(np.asarray(series[k], float), cut, np.nan)
+    return out
+
+
+def mark_episodes(ax, report, label: bool = True) -> None:
+    """A dashed line where each episode after the first starts (a reset or a restart)."""
+    for i, e in enumerate(report.episodes[1:]):
+        ax.axvline(e["start"], color="black", lw=0.8, ls="--", label="new episode" if label and i == 0 else None)
 
 
 def plot_timeline(report, path: Path) -> Path:
@@ -18,8 +40,11 @@ def plot_timeline(report, path: Path) -> Path:
                                   gridspec_kw={"height_ratios": [3, 1]})
     series = report.series
     if series.get("time"):
-        ax.plot(series["time"], series["global"], lw=1, label="global")
-        ax.plot(series["time"], series["root_relative"], lw=1, label="root-relative")
+        lines = broken_series(series)
+        ax.plot(lines["time"], lines["global"], lw=1, label="global")
+        ax.plot(lines["time"], lines["root_relative"], lw=1, label="root-relative")
+    mark_episodes(ax, report)
+    mark_episodes(bar, report, label=False)
     ax.set_ylabel("tracking error (cm)")
     ax.set_title("Tracking error against the running skill's clip; skills, strikes, falls and recoveries")
     ax.grid(alpha=0.3)
@@ -50,7 +75,9 @@ def plot_timeline(report, path: Path) -> Path:
     bar.set_ylim(-0.4, 1.4)
     bar.set_yticks([])
     bar.set_xlabel("simulated time (s)   (hatched: a stand-in drives the skill; dotted: a strike goal is set)")
-    if report.sim_seconds:
+    if report.episodes:
+        bar.set_xlim(min(0.0, report.episodes[0]["start"]), report.episodes[-1]["end"])
+    elif report.sim_seconds:
         bar.set_xlim(0, report.sim_seconds)
     handles = bar.get_legend_handles_labels()[0]
     if handles:
