@@ -28,6 +28,7 @@ from safetensors.torch import load_file, save_file
 FORMAT_VERSION = 1
 WEIGHTS, META, OPTIMIZER = "policy.safetensors", "policy.json", "optimizer.safetensors"
 HISTORY = "history.json"
+DISCRIMINATOR = "discriminator.safetensors"   # an adversarial prior's (bob_policy.adversarial)
 
 
 class CheckpointError(ValueError):
@@ -116,8 +117,22 @@ def read_history(folder: Path) -> list[dict]:
     return rows
 
 
-def load_weights(folder: Path) -> dict[str, torch.Tensor]:
-    path = Path(folder) / WEIGHTS
+def save_module(folder: Path, name: str, module: torch.nn.Module) -> None:
+    """Another network of the checkpoint (a discriminator) beside the policy, no pickle."""
+    tensors = {k: v.detach().contiguous().clone() for k, v in module.state_dict().items()}
+    _atomic_write(Path(folder) / name, lambda p: save_file(tensors, p))
+
+
+def load_module(module: torch.nn.Module, folder: Path, name: str) -> None:
+    tensors = load_weights(folder, name)
+    try:
+        module.load_state_dict(tensors, strict=True)
+    except RuntimeError as exc:
+        raise CheckpointError(f"{Path(folder) / name}: does not fit this network ({str(exc)[:200]})") from None
+
+
+def load_weights(folder: Path, name: str = WEIGHTS) -> dict[str, torch.Tensor]:
+    path = Path(folder) / name
     if not path.exists():
         raise CheckpointError(f"no weights at {path}")
     try:

@@ -31,8 +31,9 @@ import yaml
 from bob_sim.config import from_mapping
 from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 
-from .checkpoint import (OPTIMIZER, CheckpointError, check_compatible, load_into, load_optimizer, read_meta,
-                         save_checkpoint, warm_start)
+from .checkpoint import (DISCRIMINATOR, OPTIMIZER, CheckpointError, check_compatible, load_into, load_module,
+                         load_optimizer, read_meta, save_checkpoint, save_module, warm_start)
+from .adversarial.style import AdversarialConfig, StyleReward
 from .distill import DistillConfig, Distiller
 from .handover import record_handover_states
 from .ppo.algorithm import PPO, PPOConfig
@@ -52,12 +53,16 @@ class RunConfig:
 
     # A multi-skill run may begin by distilling its skills' specialists (bob_policy.distill).
     distill: Optional[DistillConfig] = None
+    # An adversarial prior (AMP or APP): a discriminator's style reward (bob_policy.adversarial).
+    adversarial: Optional[AdversarialConfig] = None
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunConfig":
         d = dict(d)
         distill = d.pop("distill", None)
-        return from_mapping(cls, d, "run", distill=DistillConfig.from_dict(distill) if distill is not None else None)
+        adversarial = d.pop("adversarial", None)
+        return from_mapping(cls, d, "run", distill=DistillConfig.from_dict(distill) if distill is not None else None,
+                            adversarial=AdversarialConfig.from_dict(adversarial) if adversarial is not None else None)
 
 
 @dataclass
@@ -135,6 +140,8 @@ class Trainer:
         self.clock = PhaseClock()       # where the time goes (./bob bench train prints it)
         self.distiller = (Distiller(cfg.run.distill, self.env, np.random.default_rng(cfg.run.seed + 1))
                           if cfg.run.distill is not None else None)
+        self.style = (StyleReward(cfg.run.adversarial, self.env, cfg.run.seed, nthread)
+                      if cfg.run.adversarial is not None else None)
         self.init = str(init) if init else None
         if resume:
             self._resume(self.out / "latest" if resume is True else Path(resume))
@@ -173,6 +180,8 @@ class Trainer:
             self.env.strike.level = 0.0 if level is None else float(level)
         from .checkpoint import read_history       # history.json beside policy.json (older: inside it)
         self.history = read_history(folder)
+        if self.style is not None:
+            load_module(self.style.disc, folder, DISCRIMINATOR)
         print(f"[train] resumed {folder}: {self.samples / 1e6:.2f} M samples, {self.wall / 60:.1f} min", flush=True)
 
     def save(self, command: str) -> Path:
@@ -183,6 +192,11 @@ class Trainer:
                             "machine": f"{torch.get_num_threads()} torch threads, {self.env.world.nthread} physics threads",
                             "history": self.history[-200:]}
         meta["metrics"] = {"training": self.history[-1] if self.history else {}}
+        if self.style is not None:
+            meta["adversarial"] = {"kind": self.cfg.run.adversarial.kind, "dataset": self.cfg.run.adversarial.dataset,
+                                   "discriminator": DISCRIMINATOR}
+            (self.out / "latest").mkdir(parents=True, exist_ok=True)
+            save_module(self.out / "latest", DISCRIMINATOR, self.style.disc)
         return save_checkpoint(self.out / "latest", self.model, meta, self.ppo.optimizer)
 
     def _level(self) -> Optional[float]:
@@ -193,6 +207,8 @@ class Trainer:
     def train(self, command: str, close: bool = True) -> Path:
         cfg, env, model = self.cfg, self.env, self.model
         obs = torch.as_tensor(env.reset(), dtype=torch.float32)
+        if self.style is not None:
+            self.style.start()
         if self.samples == 0 and self.init is None:
             model.normalizer.update(obs)
         ep_len = np.zeros(env.num_envs)
@@ -213,6 +229,11 @@ class Trainer:
                     physics = env.world.physics_seconds
                     with clock("env"):
                         next_obs, reward, done, info = env.step(action.numpy())
+                    if self.style is not None:
+                        with clock("style"):
+                            info["terms"]["style"] = style = self.style.step(info)
+                            info["terms"]["task"] = reward
+                            reward = self.style.blend(reward, style)
                     clock.add("physics", env.world.physics_seconds - physics)
                     clock.add("env", physics - env.world.physics_seconds)   # "env": all of the step but physics
                     with clock("storage"):
@@ -243,6 +264,9 @@ class Trainer:
             else:
                 self.ppo.apply_learning_rates()     # the KL-adapted rate (a distillation phase set its own)
                 stats = self.ppo.update(self.storage, clock)
+            if self.style is not None:
+                with clock("discriminator"):
+                    stats.update(self.style.update())
             # The normaliser moves only between iterations: were it updated while acting,
             # the stored log-probabilities would not match the policy being updated, and
             # the KL schedule would read that mismatch as a too-large step.

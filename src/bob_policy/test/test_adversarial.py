@@ -1,5 +1,6 @@
 """The adversarial prior's parts: the discriminator's features, loss and style reward."""
 import numpy as np
+import pytest
 import torch
 
 from bob_description.model import BobLayout, load_bob
@@ -76,3 +77,62 @@ def test_the_style_reward_is_one_for_the_dataset_and_zero_for_the_policy():
         assert torch.allclose(disc.style_reward(torch.zeros(2, 3)), torch.ones(2))
         disc.net[-1].bias.fill_(-1.0)
         assert torch.allclose(disc.style_reward(torch.zeros(2, 3)), torch.zeros(2))
+
+
+def _prior_config(tmp_path, kind, experts=None):
+    import yaml
+    from bob_policy.training import TrainConfig
+    skills = tmp_path / "walks.yaml"
+    skills.write_text("skills:\n  - {name: walk, clip: deepmimic/walk}\n  - {name: jog, clip: deepmimic/jog}\n")
+    adversarial = {"kind": kind, "dataset": str(skills), "discriminator": {"hidden": [32, 32], "minibatch": 64}}
+    if experts:
+        adversarial["experts"] = experts
+    config = tmp_path / f"{kind}.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": f"navigate_{kind}",
+        "env": {"num_envs": 8, "dataset_starts": str(skills), "action_mode": "absolute", "action_scale": 1.0,
+                "reward": {"weights": {}}, "episode_start_s": 2.0,
+                "tasks": [{"kind": "navigate", "distance": [1.0, 5.0], "weight": 1.0}]},
+        "ppo": {"steps_per_env": 16, "epochs": 2, "num_minibatches": 2, "actor_hidden": [32, 32],
+                "critic_hidden": [32, 32]},
+        "run": {"max_samples": 256, "seed": 2, "checkpoint_every": 100, "torch_threads": 1,
+                "adversarial": adversarial}}))
+    return TrainConfig.load(config)
+
+
+def test_an_amp_run_trains_its_discriminator_and_keeps_it_in_the_checkpoint(tmp_path):
+    from bob_policy.checkpoint import CheckpointError, read_meta
+    from bob_policy.training import Trainer
+    cfg = _prior_config(tmp_path, "amp")
+    trainer = Trainer(cfg, tmp_path / "run")
+    # No reference: Bob's own state and the goal, nothing of a clip's phase or pose.
+    assert trainer.env.num_obs == trainer.env.obs_builder.size + 3
+    trainer.train("test")
+    row = trainer.history[-1]
+    assert 0.0 <= row["d_accuracy"] <= 1.0 and "d_loss" in row
+    meta = read_meta(tmp_path / "run" / "latest")
+    assert meta["adversarial"]["kind"] == "amp"
+    disc = tmp_path / "run" / "latest" / "discriminator.safetensors"
+    assert disc.exists()
+    cfg.run.max_samples = 512
+    resumed = Trainer(cfg, tmp_path / "run", resume=True)
+    for a, b in zip(resumed.style.disc.state_dict().values(), trainer.style.disc.state_dict().values()):
+        assert torch.equal(a, b)
+    disc.write_bytes(b"not a safetensors file")
+    with pytest.raises(CheckpointError, match="corrupt"):
+        Trainer(cfg, tmp_path / "run", resume=True)
+
+
+def test_app_pairs_are_recorded_from_the_specialists_with_the_learners_noise(tmp_path):
+    from bob_policy.adversarial.dataset import record_policy_pairs
+    quiet = record_policy_pairs("walk", noise=0.0, episodes=4, seconds=1.0)
+    noisy = record_policy_pairs("walk", noise=0.3, episodes=4, seconds=1.0)
+    n = 28
+    assert quiet.shape[1] == state_size(n) + n and len(quiet) > 100
+    # The first step: the same start states (same seed), the targets apart by the noise
+    # (0.3 action units at the walk's 0.2 rad a unit).
+    np.testing.assert_array_equal(noisy[:4, :-n], quiet[:4, :-n])
+    assert 0.03 < float((noisy[:4, -n:] - quiet[:4, -n:]).std()) < 0.12
+    from bob_policy.training import Trainer
+    with pytest.raises(ValueError, match="no specialist"):
+        Trainer(_prior_config(tmp_path, "app", experts={"walk": "walk"}), tmp_path / "app")

@@ -31,7 +31,8 @@ from bob_retarget.library import resolve_clip
 from ..config import from_mapping
 from ..world import WorldConfig
 from .batch import BatchWorld
-from .multi_clip import MultiClipReference, SelectorConfig
+from .dataset_starts import DatasetStarts
+from .multi_clip import MultiClipReference, SelectorConfig, SkillSet
 from .observations import ObservationBuilder
 from .reference import ReferenceTrack
 from .reference_source import ClipReference
@@ -70,6 +71,12 @@ class ImitationConfig:
     # Several clips, one selected per world by a one-hot that the observation carries
     # (the multi-skill policy; envs/multi_clip.py): replaces `clip` as the reference source.
     selector: Optional[SelectorConfig] = None
+    # No reference at all (a policy that picks its own motion: AMP, APP): episodes start in
+    # states of this skill set's clips, the observation is Bob's own state (plus the tasks'),
+    # and there is nothing to imitate: the reward is the tasks' (env.reward.weights: {}).
+    dataset_starts: Optional[str] = None
+    action_mode: str = "residual"          # "residual": around the reference's next pose; "absolute":
+                                           # action_scale * action is the PD target (the stand pose at 0)
     seed: int = 0
 
     @classmethod
@@ -87,8 +94,19 @@ class ImitationConfig:
         selector = SelectorConfig.from_dict(selector) if selector is not None else None
         if selector is not None and (strike or tasks or transitions):
             raise ValueError("env.selector: a multi-clip env takes no strike, tasks or transitions (yet)")
-        return from_mapping(cls, d, "env", reward=reward, strike=strike, tasks=tasks, transitions=transitions,
-                            selector=selector)
+        cfg = from_mapping(cls, d, "env", reward=reward, strike=strike, tasks=tasks, transitions=transitions,
+                           selector=selector)
+        if cfg.action_mode not in ("residual", "absolute"):
+            raise ValueError(f"env.action_mode: {cfg.action_mode!r}; expected 'residual' or 'absolute'")
+        if cfg.dataset_starts is not None:
+            if selector is not None or transitions is not None or strike is not None:
+                raise ValueError("env.dataset_starts: an env without a reference takes no selector, "
+                                 "transitions or strike (use env.tasks)")
+            if cfg.reward.weights or cfg.action_mode != "absolute":
+                raise ValueError("env.dataset_starts: nothing to imitate, so env.reward.weights must be {} "
+                                 "and env.action_mode absolute")
+            SkillSet.load(cfg.dataset_starts)
+        return cfg
 
     def task_entries(self) -> list[tuple[str, object]]:
         """Every task of this env as (kind, settings): `strike` first, then `tasks`."""
@@ -119,7 +137,10 @@ class ImitationEnv:
         self.layout = w.layout
         self.num_envs = config.num_envs
         self.num_actions = self.layout.num_joints
-        if config.selector is not None:
+        if config.dataset_starts is not None:
+            self.reference = DatasetStarts(config.dataset_starts, w.model, self.layout, w.control_dt, self.num_envs)
+            self.clip = load_clip(resolve_clip(self.reference.skill_set.clips[0]), self.layout)
+        elif config.selector is not None:
             self.reference = MultiClipReference(config.selector, w.model, self.layout, w.control_dt, self.num_envs)
             self.clip = load_clip(resolve_clip(self.reference.skill_set.clips[0]), self.layout)
         else:
@@ -127,7 +148,8 @@ class ImitationEnv:
             self.reference = ClipReference(ReferenceTrack.build(self.clip, w.model, self.layout, w.control_dt),
                                            self.num_envs)
         self.rng = np.random.default_rng(config.seed)
-        self.obs_builder = ObservationBuilder(self.layout, w.sensor_layout, getattr(self.reference, "track", None))
+        self.obs_builder = ObservationBuilder(self.layout, w.sensor_layout, getattr(self.reference, "track", None),
+                                              reference=config.dataset_starts is None)
         self.rewards = RewardTerms(config.reward)
         self.tasks = [build_task(kind, settings, self) for kind, settings in config.task_entries()]
         self.num_obs = self.obs_builder.size + self.reference.obs_size + sum(t.obs_size for t in self.tasks)
@@ -182,7 +204,10 @@ class ImitationEnv:
             raise ValueError(f"actions have shape {actions.shape}, expected {(self.num_envs, self.num_actions)}")
         bad_action = ~np.all(np.isfinite(actions), axis=1)
         actions = np.where(bad_action[:, None], 0.0, actions)
-        targets = np.clip(self.reference.next_joint_pos() + self.cfg.action_scale * actions, self.lo, self.hi)
+        if self.cfg.action_mode == "absolute":
+            targets = np.clip(self.cfg.action_scale * actions, self.lo, self.hi)
+        else:
+            targets = np.clip(self.reference.next_joint_pos() + self.cfg.action_scale * actions, self.lo, self.hi)
         self._ctrl[:, self.layout.actuator_idx] = targets
         self.world.step(self._ctrl)
         self.reference.frame += 1
@@ -209,7 +234,11 @@ class ImitationEnv:
         for t in self.tasks:
             events.update(t.after_step(self, done))
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan & ~failed, "nan": nan,
-                "task_failed": failed & ~nan, "tracking_error": self.tracking_error(step.bob, step.ref), **events}
+                "task_failed": failed & ~nan, "tracking_error": self.tracking_error(step.bob, step.ref),
+                # What a discriminator judges: the PD targets this step applied, and Bob's state
+                # after it (copied: the ended worlds are reset below).
+                "pd_targets": targets, "state": {k: np.array(v) for k, v in step.bob.items() if k != "local"},
+                **events}
         if isinstance(self.reference, MultiClipReference):
             info["skill"] = self.reference.skill.copy()     # the skill this step imitated
             changed = self.reference.after_step(self.rng, step.bob)
@@ -299,7 +328,8 @@ class ImitationEnv:
         the reward terms, the tasks and the tracking error share them."""
         cur, ref = self.bob_state(), self.reference.state()
         cur["local"] = self._root_relative(cur["body_pos"], cur["root_pos"], cur["root_quat"])
-        ref["local"] = self._root_relative(ref["body_pos"], ref["root_pos"], ref["root_quat"])
+        if ref is not None:
+            ref["local"] = self._root_relative(ref["body_pos"], ref["root_pos"], ref["root_quat"])
         return StepState(bob=cur, ref=ref, joint_weights=self.joint_w / self.joint_w.sum(), end_effectors=self.ee_idx)
 
     def reward_terms(self, cur: dict, ref: dict) -> dict[str, np.ndarray]:
@@ -314,7 +344,10 @@ class ImitationEnv:
         return rotate_yaw(-heading(root_quat), points - root_pos[:, None, :])
 
     def tracking_error(self, cur: dict, ref: dict) -> dict[str, np.ndarray]:
-        """Mean body-position error per world (m): global and root-relative (DESIGN.md's measure)."""
+        """Mean body-position error per world (m): global and root-relative (DESIGN.md's measure);
+        zeros where nothing is imitated."""
+        if ref is None:
+            return {"global": np.zeros(self.num_envs), "root_relative": np.zeros(self.num_envs)}
         glob = np.linalg.norm(cur["body_pos"] - ref["body_pos"], axis=2).mean(1)
         local = np.linalg.norm(cur["local"] - ref["local"], axis=2).mean(1)
         return {"global": glob, "root_relative": local}

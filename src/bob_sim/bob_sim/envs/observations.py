@@ -20,10 +20,14 @@ from .rotations import heading, quat_mul, quat_rotate, rotate_yaw, tangent_norma
 
 
 class ObservationBuilder:
-    def __init__(self, layout: BobLayout, sensors: SensorLayout, ref: ReferenceTrack | None):
+    def __init__(self, layout: BobLayout, sensors: SensorLayout, ref: ReferenceTrack | None,
+                 reference: bool = True):
+        """`reference`: False for a policy that follows no clip (an adversarial prior's):
+        Bob's own state only, the first part of the imitation observation."""
         self.layout, self.s, self.ref = layout, sensors, ref
+        self.reference = reference
         j, b = layout.num_joints, len(layout.body_ids)
-        self.size = 1 + 6 + 6 + 2 * j + 3 * (b - 1) + 2 + j + 3 + 6
+        self.size = 1 + 6 + 6 + 2 * j + 3 * (b - 1) + ((2 + j + 3 + 6) if reference else 0)
 
     def build(self, qpos: np.ndarray, qvel: np.ndarray, sensors: np.ndarray, frame: np.ndarray,
               targets: dict | None = None) -> np.ndarray:
@@ -37,7 +41,8 @@ class ObservationBuilder:
                                  root_ang_vel=quat_rotate(root_quat, qvel[:, v + 3:v + 6]),
                                  joint_pos=qpos[:, lay.qpos_idx], joint_vel=qvel[:, lay.qvel_idx],
                                  body_pos=sensors[:, s.body_pos],
-                                 targets=next_targets(self.ref, frame) if targets is None else targets)
+                                 targets=(next_targets(self.ref, frame) if targets is None and self.reference
+                                          else targets))
 
     def from_state(self, root_pos, root_quat, root_lin_vel, root_ang_vel, joint_pos, joint_vel, body_pos,
                    frame) -> np.ndarray:
@@ -48,7 +53,8 @@ class ObservationBuilder:
     def from_targets(self, root_pos, root_quat, root_lin_vel, root_ang_vel, joint_pos, joint_vel, body_pos,
                      targets: dict) -> np.ndarray:
         """The same, with the reference's next frame given (`next_targets`: phase, joint
-        positions, world root position and orientation), as a multi-clip source gives it."""
+        positions, world root position and orientation), as a multi-clip source gives it;
+        None: no reference part (a policy that follows no clip)."""
         n = root_pos.shape[0]
         yaw = -heading(root_quat)
         inv = yaw_quat(yaw)
@@ -56,14 +62,14 @@ class ObservationBuilder:
         lin = rotate_yaw(yaw, root_lin_vel)
         ang = rotate_yaw(yaw, root_ang_vel)
         body = rotate_yaw(yaw, body_pos[:, 1:] - root_pos[:, None, :])
+        own = [root_pos[:, 2:3], tangent_normal(local_quat), lin, ang, joint_pos, 0.1 * joint_vel, body.reshape(n, -1)]
+        if targets is None:
+            return np.concatenate(own, axis=1)
         phase = 2 * np.pi * targets["phase"]
         ref_root = targets["root_pos"] - root_pos
         ref_quat = quat_mul(inv, targets["root_quat"])
-        return np.concatenate([
-            root_pos[:, 2:3], tangent_normal(local_quat), lin, ang,
-            joint_pos, 0.1 * joint_vel, body.reshape(n, -1),
-            np.cos(phase)[:, None], np.sin(phase)[:, None],
-            targets["joint_pos"], rotate_yaw(yaw, ref_root), tangent_normal(ref_quat)], axis=1)
+        return np.concatenate(own + [np.cos(phase)[:, None], np.sin(phase)[:, None],
+                                     targets["joint_pos"], rotate_yaw(yaw, ref_root), tangent_normal(ref_quat)], axis=1)
 
 
 def next_targets(ref: ReferenceTrack, frame: np.ndarray) -> dict:

@@ -17,6 +17,12 @@ class FallDetector:
     def __init__(self, model: mujoco.MjModel, layout, height: float, bodies=FALL_BODIES):
         self.height = height
         self.geoms = self._geometry(model, layout, bodies)
+        # The same, as arrays over the geoms: one pass over all of them per step (with
+        # every body but the feet, 15 geoms one at a time were a third of the env's own time).
+        self._body = np.array([g[0] for g in self.geoms], dtype=int)
+        self._centre = np.array([g[1] for g in self.geoms]).reshape(-1, 3)
+        self._axis = np.array([g[2] for g in self.geoms]).reshape(-1, 3)
+        self._radius = np.array([g[3] for g in self.geoms])
 
     @staticmethod
     def _geometry(model: mujoco.MjModel, layout, bodies):
@@ -36,10 +42,8 @@ class FallDetector:
 
     def fallen(self, body_pos: np.ndarray, body_quat: np.ndarray) -> np.ndarray:
         """(N,) whether a fall body is within `height` of the floor; (N, B, 3/4) sensed bodies."""
-        n = body_pos.shape[0]
-        low = np.full(n, np.inf)
-        for b, centre, axis, radius in self.geoms:
-            c = body_pos[:, b] + quat_rotate(body_quat[:, b], np.broadcast_to(centre, (n, 3)))
-            ax = quat_rotate(body_quat[:, b], np.broadcast_to(axis, (n, 3)))
-            low = np.minimum(low, c[:, 2] - np.abs(ax[:, 2]) - radius)
-        return low < self.height
+        n, g = body_pos.shape[0], len(self._body)
+        q = body_quat[:, self._body]
+        c = body_pos[:, self._body, 2] + quat_rotate(q, np.broadcast_to(self._centre, (n, g, 3)))[..., 2]
+        ax = quat_rotate(q, np.broadcast_to(self._axis, (n, g, 3)))[..., 2]
+        return (c - np.abs(ax) - self._radius).min(axis=1) < self.height
