@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 POLICIES = ROOT / "src" / "bob_policy" / "policies"
 # Pages another engineer is writing, linked already. Remove an entry once its page is in.
-PENDING = {"docs/retargeting.md"}
+PENDING: set[str] = set()
 ROOTS = ("src/", "tools/", "docs/", "tests/", "vendor/", ".ci/")
 TOP_FILES = {"Makefile", "README.md", "colcon.meta", "pytest.ini"}
 README_MAX_LINES = 250

@@ -77,7 +77,9 @@ end_site, line), ``channels`` (F, C) float64, ``frame_time``, ``fps``,
 ``with_channels``; ``local_rotations`` (F, J, 3, 3), ``local_translations``
 (F, J, 3), ``forward_kinematics`` -> `BvhPose` (positions (F, J, 3),
 rotations (F, J, 3, 3)), ``global_positions``, ``end_site_positions``,
-``rest_pose_positions``, ``rest_end_site_positions``. ``euler_to_matrix``
+``rest_pose_positions``, ``rest_end_site_positions``, ``median_translations``,
+``bone_lengths`` (from the channels where a joint has position channels).
+``euler_to_matrix``
 for any axis order. The kinematics helpers take ``frames=`` (index, slice or
 index array) to work on part of a long take.
 """
@@ -364,6 +366,23 @@ class BvhMotion:
     def rest_end_site_positions(self) -> np.ndarray:
         """(E, 3) End Site positions in the rest pose, aligned with `end_site_joints`."""
         return self.rest_pose_positions()[self.end_site_joints] + self.end_site_offsets
+
+    def median_translations(self) -> np.ndarray:
+        """(J, 3) each joint's translation from its parent as the motion has it: its
+        OFFSET, with every position channel it has replaced by that channel's
+        median over the take (a 6-channel joint's bone is what its channels say,
+        whatever its OFFSET). A root's is its median position."""
+        out = self.offsets.copy()
+        js, axes, cols = self._position_map
+        if cols.size:
+            out[js, axes] = np.median(self.channels[:, cols], axis=0)
+        return out
+
+    def bone_lengths(self) -> np.ndarray:
+        """(J,) distance of each joint from its parent over the take (0 for a root)."""
+        length = np.linalg.norm(self.median_translations(), axis=1)
+        length[self.parents < 0] = 0.0
+        return length
 
     # ---------------------------------------------------------------- bulk kinematics
     def _select(self, frames: FrameSelection) -> np.ndarray:

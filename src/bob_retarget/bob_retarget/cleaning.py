@@ -49,6 +49,14 @@ class CleaningReport:
                 "euler_flips_in_source": self.euler_flips}
 
 
+def mean_rotation(R: np.ndarray) -> np.ndarray:
+    """Chordal mean of rotations (T, 3, 3): turns with them from either side
+    (mean(A R B) = A mean(R) B), so it means the same in any rig."""
+    U, _, Vt = np.linalg.svd(R.sum(axis=0))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+    return U @ D @ Vt
+
+
 def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle (rad) between unit quaternions (x, y, z, w), elementwise over leading axes."""
     return 2 * np.arccos(np.clip(np.abs(np.sum(a * b, axis=-1)), 0.0, 1.0))
@@ -122,17 +130,21 @@ def repair_twist_flips(motion: BvhMotion, ch: np.ndarray, axes: dict[int, np.nda
     A solver can turn a foot 180 deg about its ankle->toe line (CMU 88_01's left
     foot from row 77 on: sole up, toes still where they were); the joint positions
     hardly change, but the rotation says a flipped foot, which no ankle can make.
-    Where turning the segment back by a half turn about that axis makes its local
-    rotation at least 60 deg smaller (and under 90), the turn is applied, and its
-    children are given the inverse turn so that they keep their world rotations.
+    Where turning the segment back by a half turn about that axis (`axes`: in the
+    joint's own frame) brings its local rotation at least 60 deg closer to the
+    take's mean local rotation (and within 90 of it), the turn is applied, and
+    its children are given the inverse turn so that they keep their world
+    rotations. The mean, not the zero rotation, is the reference: a rig's zero
+    pose need not be a rest pose, and the unflipped frames are the majority.
     """
     if not axes:
         return
     L = motion.with_channels(ch).local_rotations()
     for j, axis in axes.items():
         T = Rotation.from_rotvec(np.pi * axis / np.linalg.norm(axis)).as_matrix()
-        ang = Rotation.from_matrix(L[:, j]).magnitude()
-        flipped = Rotation.from_matrix(L[:, j] @ T).magnitude()
+        ref = mean_rotation(L[:, j]).T
+        ang = Rotation.from_matrix(ref @ L[:, j]).magnitude()
+        flipped = Rotation.from_matrix(ref @ L[:, j] @ T).magnitude()
         bad = (flipped < ang - np.radians(60)) & (flipped < np.radians(90))
         if not bad.any():
             continue

@@ -230,16 +230,29 @@ class BobIK:
         return np.concatenate(rs, axis=1), np.concatenate(Js, axis=1), np.concatenate(ws, axis=1)
 
     # -- solve ---------------------------------------------------------------------------
-    def solve(self, problem: Problem, init: Pose, iterations: int = 8) -> Pose:
+    def solve(self, problem: Problem, init: Pose, iterations: int = 8, keep_best: bool = False) -> Pose:
+        """Gauss-Newton from `init`. With `keep_best`, each frame ends at its
+        lowest-cost iterate rather than its last: a stiff one-sided floor makes
+        the iterates swing across it (pushed up, then pulled down with no floor
+        term), and the last of them can be the worse."""
         pose = init.copy()
         pose.joint_pos = np.clip(pose.joint_pos, self.lo, self.hi)
         T, nj = pose.num_frames, self.layout.num_joints
         n = 6 + nj
         prior = problem.prior if problem.prior is not None else pose.joint_pos.copy()
         eye = np.eye(n)
-        for _ in range(iterations):
+        best, best_cost = (pose.copy(), np.full(T, np.inf)) if keep_best else (None, None)
+        for it in range(iterations + (1 if keep_best else 0)):
             kin = self.kinematics(pose)
             r, J, w = self.residuals(problem, pose, kin)
+            if keep_best:
+                cost = np.sum((w * r) ** 2, axis=1) + problem.prior_weight ** 2 * np.sum((prior - pose.joint_pos) ** 2, axis=1)
+                better = cost < best_cost
+                best_cost[better] = cost[better]
+                best.root_pos[better], best.root_quat[better] = pose.root_pos[better], pose.root_quat[better]
+                best.joint_pos[better] = pose.joint_pos[better]
+                if it == iterations:
+                    return best
             Jw = J * (w * w)[..., None]
             H = np.swapaxes(Jw, 1, 2) @ J + problem.damping * eye
             g = np.einsum("tmn,tm->tn", Jw, r)

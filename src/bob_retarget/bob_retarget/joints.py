@@ -64,3 +64,22 @@ def clamp_to_limits(spec: BobSpec, joint_pos: np.ndarray) -> tuple[np.ndarray, d
 
 def actuated_links(spec: BobSpec) -> list[Link]:
     return [link for link in spec.links if link.hinges]
+
+
+def flip_frames(joint_pos: np.ndarray, spec: BobSpec, max_step: float) -> list[int]:
+    """Frames t (>= 1) where some 3-hinge joint's angles step more than max_step
+    while its rotation steps less than half as much: an Euler branch flip."""
+    out = set()
+    col = 0
+    for link in actuated_links(spec):
+        k = len(link.hinges)
+        if k == 3:
+            a = joint_pos[:, col:col + 3]
+            step = np.abs(np.diff(a, axis=0)).max(axis=1)
+            cand = np.nonzero(step > max_step)[0]
+            if cand.size:
+                Rm = compose(link, a)
+                rot_step = Rotation.from_matrix(np.swapaxes(Rm[cand], -1, -2) @ Rm[cand + 1]).magnitude()
+                out.update(int(t) + 1 for t, rs, st in zip(cand, rot_step, step[cand]) if rs < 0.5 * st)
+        col += k
+    return sorted(out)

@@ -21,7 +21,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .contacts import SIDES, stance_metrics
+from .gate import reason
 from .ik import BobIK, Pose, Problem
+from .joints import flip_frames
 
 
 def _twist_about_z(r: np.ndarray) -> np.ndarray:
@@ -33,7 +35,6 @@ def _twist_about_z(r: np.ndarray) -> np.ndarray:
 def quality_report(clip, ik: BobIK, problem: Problem, targets: dict, corner_contact: np.ndarray,
                    corners: dict, cleaning, requested_excess: dict, flips_repaired: int,
                    loop_residual: dict) -> dict:
-    from .retarget import flip_frames
     pose = Pose(clip.root_pos, clip.root_quat, clip.joint_pos)
     kin = ik.kinematics(pose)
     fps = clip.fps
@@ -128,4 +129,8 @@ def format_report(report: dict) -> str:
     c = report["cleaning"]
     lines.append(f"  cleaning               T-pose {'dropped' if c['tpose_dropped'] else 'none'}, "
                  f"{c['glitches_repaired']} glitches repaired, {c['euler_flips_in_source']} Euler flips in the source (harmless)")
+    gate = report.get("gate")
+    if gate:
+        lines.append(f"  quality gate           {'passed' if gate['passed'] else 'POOR' if gate['poor'] else 'refused'}"
+                     + ("" if gate["passed"] else ": " + reason(gate)))
     return "\n".join(lines)

@@ -4,28 +4,29 @@
     >>> result.clip.save("walk.clip.npz"); print(result.clip.quality["summary"])
 
 Stages (each its own module):
-1. read (`bvh`), pick or recognize the skeleton mapping (`skeletons`), read the
-   file's axes and units off its rest pose (`units`);
+1. read (`bvh`), pick or recognize the skeleton mapping (`skeletons`);
 2. clean (`cleaning`): drop an added T-pose frame, repair single-frame glitches;
-3. sample the source at the clip rate: global rotations and joint positions of
+3. read the file's axes and units off the animated skeleton (`units`) and how
+   each of Bob's links sits on its source bone (`rest`), both from the motion,
+   never from the zero pose (which need not be a T-pose);
+4. sample the source at the clip rate: global rotations and joint positions of
    the mapped joints, in Bob's axes (rotations as quaternions, normalised lerp
    between neighbouring capture frames);
-4. rotation transfer with aligned rest poses: Bob's link L gets the source
-   bone's global rotation times O_L, the rotation that turns Bob's rest bone
-   into the source's rest bone (a swing for limbs, a turn about the vertical for
-   feet, identity for pelvis, torso and head). Whole rotations carry over, so
-   twist is kept and knees bend the way the source's do. Local rotations are
-   decomposed into Bob's hinges (`joints.decompose`);
-5. targets for the IK: those rotations, the root path scaled by the ratio of leg
+5. rotation transfer: Bob's link L gets the source bone's global rotation times
+   the rest alignment O_L (`rest`). Whole rotations carry over, so twist is kept
+   and knees bend the way the source's do. Local rotations are decomposed into
+   Bob's hinges (`joints.decompose`);
+6. targets for the IK: those rotations, the root path scaled by the ratio of leg
    lengths, knees/ankles placed from Bob's own hips and elbows/wrists from his
    own shoulders with the source's limb vectors scaled per chain (so they are
    reachable), the floor found under the transfer, and stance (`contacts`):
    sole edges that are down and slow get pinned on the floor;
-6. IK (`ik`): all frames at once, within Bob's joint limits, above the floor;
+7. IK (`ik`): all frames at once, within Bob's joint limits, above the floor;
    frames where a 3-hinge joint flipped branch are re-solved from their
    neighbour; any penetration left lifts the root;
-7. a clip (`clip.Clip`: velocities, body poses and contacts by MuJoCo FK) with
-   provenance, and the quality report (`quality`).
+8. a clip (`clip.Clip`: velocities, body poses and contacts by MuJoCo FK) with
+   provenance, the quality report (`quality`) and the quality gate's verdict
+   on it (`gate`: the report's numbers against config thresholds).
 """
 from __future__ import annotations
 
@@ -44,15 +45,18 @@ from bob_description.model import load_bob
 from bob_description.paths import share_path
 
 from . import contacts as contacts_mod
-from .bvh import BvhError, BvhMotion, read_bvh
-from .cleaning import CleaningReport, clean
+from .bvh import BvhError, BvhMotion, BvhPose, read_bvh
+from .cleaning import clean
 from .clip import Clip, ClipError, file_sha256
+from .gate import verdict
 from .ik import BobIK, OrientTask, PointTask, Pose, Problem, matrix_to_quat
-from .joints import actuated_links, clamp_to_limits, decompose
+from .joints import actuated_links, clamp_to_limits, decompose, flip_frames
+from .quality import quality_report
+from .rest import RestRules, end_points, end_positions, local_bone, rest_alignment
 from .skeletons import SIDES, Mapping, MappingError, resolve_mapping
 from .units import SourceFrame, detect_frame, leg_length
 
-RETARGETER_VERSION = "1"
+RETARGETER_VERSION = "2"
 
 
 class RetargetError(ValueError):
@@ -89,57 +93,13 @@ class SourceSamples:
     pos: np.ndarray                   # (N, K, 3) joint positions
     end_pos: np.ndarray               # (N, K, 3) where each link's bone ends (for plots)
     times: np.ndarray                 # (N,) s
-    rest_dir: dict[str, np.ndarray]   # Bob link -> rest bone direction (Bob axes)
 
 
-def _end_point(motion: BvhMotion, mapping: Mapping, link: str, rest: np.ndarray):
-    """(joint index, offset in that joint's frame) of the point where `link`'s bone
-    ends: a named end, the next mapped joint down, or the first descendant / End
-    Site away from the joint. None when the bone has no length (MASS's hands)."""
-    j = motion.joint_index(mapping.links[link])
-    # Shorter than 1% of the skeleton is no bone (MASS's left hand End Site is
-    # 0.0004 cm), longer than half a leg no hand, foot or head (its right one is 162 cm).
-    tiny = 0.01 * float(np.ptp(rest, axis=0).max())
-    huge = 0.5 * leg_length(motion, mapping, rest)
-    spec_end = mapping.ends.get(link)
-    if spec_end:
-        if spec_end.endswith("/end"):
-            k = motion.joint_index(spec_end[:-4])
-            es = motion.joints[k].end_site
-            if es is None:
-                raise MappingError(f"mapping {mapping.name!r}: ends.{link} is {spec_end!r} but joint "
-                                   f"{spec_end[:-4]!r} has no End Site")
-            return (k, np.asarray(es)) if tiny < np.linalg.norm(rest[k] + es - rest[j]) < huge else None
-        k = motion.joint_index(spec_end)
-        return (k, np.zeros(3)) if tiny < np.linalg.norm(rest[k] - rest[j]) < huge else None
-    child = {"thigh": "shin", "shin": "foot", "upper_arm": "forearm", "forearm": "hand"}
-    side, _, part = link.partition("_")
-    if part in child and f"{side}_{child[part]}" in mapping.links:
-        k = motion.joint_index(mapping.links[f"{side}_{child[part]}"])
-        return k, np.zeros(3)
-    # Otherwise the farthest point of the joint's subtree (3 levels): a finger tip
-    # rather than the thumb. Helper joints (MASS's *_RIGMESH) are no bones.
-    best, best_d = None, tiny
-    frontier = [(j, 0)]
-    while frontier:
-        k, depth = frontier.pop()
-        es = motion.joints[k].end_site
-        for cand, off in ([(k, np.zeros(3))] if k != j else []) + ([(k, np.asarray(es))] if es is not None else []):
-            d = float(np.linalg.norm(rest[cand] + off - rest[j]))
-            if best_d < d < huge:
-                best, best_d = (cand, off), d
-        if depth < 3:
-            frontier.extend((c, depth + 1) for c in motion.children(k)
-                            if "rigmesh" not in motion.joint_names[c].lower())
-    return best
-
-
-def sample_source(motion: BvhMotion, mapping: Mapping, frame: SourceFrame, fps: float) -> SourceSamples:
-    fk = motion.forward_kinematics()
-    rest = motion.rest_pose_positions()
+def sample_source(motion: BvhMotion, mapping: Mapping, frame: SourceFrame, fps: float,
+                  pose: BvhPose, ends: dict) -> SourceSamples:
+    """The mapped joints at the clip's frame times, from the motion's global `pose`."""
     links = list(mapping.links)
     cols = [motion.joint_index(mapping.links[k]) for k in links]
-    ends = {k: _end_point(motion, mapping, k, rest) for k in links}
     C = frame.C
     n_src = motion.num_frames
     duration = (n_src - 1) / motion.fps
@@ -152,82 +112,23 @@ def sample_source(motion: BvhMotion, mapping: Mapping, frame: SourceFrame, fps: 
     a = (x - i0)[:, None]
     # Positions: linear. Rotations: normalised lerp of neighbouring capture frames
     # (at 60-120 fps they are a few degrees apart, where nlerp equals slerp).
-    pos = fk.positions[:, cols]
+    pos = pose.positions[:, cols]
     pos = (1 - a[..., None]) * pos[i0] + a[..., None] * pos[i1]
-    q = Rotation.from_matrix(fk.rotations[:, cols].reshape(-1, 3, 3)).as_quat().reshape(n_src, len(cols), 4)
+    q = Rotation.from_matrix(pose.rotations[:, cols].reshape(-1, 3, 3)).as_quat().reshape(n_src, len(cols), 4)
     q0, q1 = q[i0], q[i1]
     q1 = np.where(np.sum(q0 * q1, -1, keepdims=True) < 0, -q1, q1)
     qm = (1 - a[..., None]) * q0 + a[..., None] * q1
     rot = Rotation.from_quat(qm.reshape(-1, 4)).as_matrix().reshape(n_out, len(cols), 3, 3)
     end_pos = np.empty_like(pos)
-    rest_dir = {}
     for c, link in enumerate(links):
-        e = ends[link]
-        if e is None:
+        if ends.get(link) is None:
             end_pos[:, c] = pos[:, c]
             continue
-        k, off = e
-        ep = fk.positions[:, k] + fk.rotations[:, k] @ off
+        ep = end_positions(pose, ends[link])
         end_pos[:, c] = (1 - a) * ep[i0] + a * ep[i1]
-        d = C @ (rest[k] + off - rest[cols[c]])
-        rest_dir[link] = d / np.linalg.norm(d)
     rot = C @ rot @ C.T
     return SourceSamples(joints={k: c for c, k in enumerate(links)}, rot=rot, pos=pos @ C.T,
-                         end_pos=end_pos @ C.T, times=times, rest_dir=rest_dir)
-
-
-# -- rest alignment ---------------------------------------------------------------------------
-def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation taking unit vector a to unit vector b."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    axis = np.cross(a, b)
-    s, c = np.linalg.norm(axis), float(np.dot(a, b))
-    if s < 1e-9:
-        if c > 0:
-            return np.eye(3)
-        perp = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
-        return Rotation.from_rotvec(np.pi * perp / np.linalg.norm(perp)).as_matrix()
-    return Rotation.from_rotvec(axis / s * np.arctan2(s, c)).as_matrix()
-
-
-def bob_rest_directions(spec) -> dict[str, np.ndarray]:
-    pos = rest_link_positions(spec)
-    out = {}
-    for side in SIDES:
-        for part, child in (("thigh", "shin"), ("shin", "foot"), ("upper_arm", "forearm"), ("forearm", "hand")):
-            d = pos[f"{side}_{child}"] - pos[f"{side}_{part}"]
-            out[f"{side}_{part}"] = d / np.linalg.norm(d)
-        hand = next(s for s in spec.link(f"{side}_hand").shapes if s.type == "capsule")
-        d = np.asarray(hand.to) - np.asarray(hand.frm)
-        out[f"{side}_hand"] = d / np.linalg.norm(d)
-        out[f"{side}_foot"] = np.array([1.0, 0.0, 0.0])
-    return out
-
-
-def rest_alignment(src: SourceSamples, spec) -> dict[str, np.ndarray]:
-    """O_L per mapped link: Bob's link rotation = source bone rotation @ O_L.
-
-    Limbs: the swing from Bob's rest bone to the source's (CMU's thighs splay 20
-    deg and its arms are out in a T; Bob's hang). Feet: only the turn about the
-    vertical, since a rest foot stands flat whatever its ankle->toe line says
-    (CMU's points 15 deg down to a ball-of-foot joint). Pelvis, torso, head:
-    identity; their rest frames are already upright and facing forward.
-    """
-    bob = bob_rest_directions(spec)
-    out = {}
-    for link in src.joints:
-        part = link.split("_", 1)[1] if link.startswith(SIDES) else link
-        d_src = src.rest_dir.get(link)
-        if part in ("thigh", "shin", "upper_arm", "forearm", "hand") and d_src is not None:
-            out[link] = _swing(bob[link], d_src)
-        elif part == "foot" and d_src is not None and np.linalg.norm(d_src[:2]) > 1e-6:
-            yaw = np.arctan2(d_src[1], d_src[0])
-            out[link] = Rotation.from_rotvec([0, 0, yaw]).as_matrix()
-        elif part == "hand" and link.replace("hand", "forearm") in out:
-            out[link] = out[link.replace("hand", "forearm")]    # no hand bone (MASS): continue the forearm
-        else:
-            out[link] = np.eye(3)
-    return out
+                         end_pos=end_pos @ C.T, times=times)
 
 
 # -- the pipeline -----------------------------------------------------------------------------
@@ -294,35 +195,34 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
     model, layout, spec = load_bob()
     file_frames = motion.num_frames
     mapping = resolve_mapping(motion, mapping)
-    frame = detect_frame(motion, mapping)
     mapped_joints = [motion.joint_index(j) for j in mapping.links.values()]
-    rest = motion.rest_pose_positions()
-    twist_axes = {}
-    for link in mapping.links:
-        if link.endswith(("_foot", "_hand")):
-            end = _end_point(motion, mapping, link, rest)
-            if end is not None:
-                j = motion.joint_index(mapping.links[link])
-                twist_axes[j] = rest[end[0]] + end[1] - rest[j]
+    # Where bones end (a foot's toe, a hand's finger tip), from a sample of the take;
+    # the cleaning's half-turn flips are about those bones.
+    sample = motion.forward_kinematics(frames=np.unique(np.linspace(0, motion.num_frames - 1, 120).astype(int)))
+    ends = end_points(motion, mapping, leg_length(motion, mapping), sample)
+    twist_axes = {motion.joint_index(mapping.links[link]): local_bone(sample, motion.joint_index(mapping.links[link]), end)
+                  for link, end in ends.items() if link.endswith(("_foot", "_hand")) and end is not None}
     motion, cleaning = clean(motion, tpose=mapping.tpose_frame, joints=mapped_joints, twist_axes=twist_axes,
                              glitches=bool(opts["clean"]["glitches"]), min_deg=float(opts["clean"]["glitch_min_deg"]))
     if motion.num_frames < 2:
         raise RetargetError(f"{motion.source}: needs at least 2 motion frames, has {motion.num_frames}")
+    pose = motion.forward_kinematics()
+    frame = detect_frame(motion, mapping, pose)
     say(f"mapping {mapping.name}, up {frame.up}, forward {frame.forward}, units {frame.units}; "
         f"T-pose {'dropped' if cleaning.tpose_dropped else 'none'}, {len(cleaning.glitches)} glitches repaired")
     lap("read_clean")
 
     fps = float(opts["fps"])
-    src = sample_source(motion, mapping, frame, fps)
+    src = sample_source(motion, mapping, frame, fps, pose, ends)
     n = len(src.times)
     if n < 2:
         raise RetargetError(f"{motion.source}: {motion.duration:.3f} s of motion is under two frames at {fps} fps")
-    align = rest_alignment(src, spec)
-    R = _link_rotations(src, align, mapping, n)
     s_leg = _chain_scale(src, spec, ("thigh", "shin"))
     s_arm = _chain_scale(src, spec, ("upper_arm", "forearm")) or s_leg
     if s_leg is None:
         raise RetargetError(f"mapping {mapping.name!r}: no leg with thigh, shin and foot mapped")
+    rest = rest_alignment(motion, mapping, pose, frame.C, s_leg, ends, spec, RestRules(**opts["rest"]))
+    R = _link_rotations(src, rest.align, mapping, n)
     J = src.joints
     pos0 = rest_link_positions(spec)
     hip_off = {s: pos0[f"{s}_thigh"] - pos0["pelvis"] for s in SIDES}
@@ -387,7 +287,7 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
 
     if opts["ik"]["enabled"]:
         pose = ik.solve(problem, init, iterations=int(opts["ik"]["iterations"]))
-        flips = repair_flips(ik, problem, pose, spec, float(opts["flip_step_rad"]))
+        flips = repair_flips(ik, problem, pose, spec, float(opts["flip_step_rad"]), float(opts["flip_prior_weight"]))
         # The floor is a one-sided penalty, so Gauss-Newton can stop part-way
         # through it where a target pulls down hard (a landing); those frames are
         # solved again with a floor ten times stiffer.
@@ -396,7 +296,8 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
         if deep:
             sub = _slice_problem(problem, deep)
             sub.floor_weight *= 10.0
-            fixed = ik.solve(sub, Pose(pose.root_pos[deep], pose.root_quat[deep], pose.joint_pos[deep]), iterations=20)
+            fixed = ik.solve(sub, Pose(pose.root_pos[deep], pose.root_quat[deep], pose.joint_pos[deep]), iterations=20,
+                             keep_best=True)
             pose.root_pos[deep], pose.root_quat[deep], pose.joint_pos[deep] = fixed.root_pos, fixed.root_quat, fixed.joint_pos
     else:
         pose, flips = init, 0
@@ -433,14 +334,14 @@ def retarget_motion(motion: BvhMotion, mapping: Union[None, str, Path, Mapping] 
         "source": src_file.name, "sha256": file_sha256(src_file) if src_file.exists() else "",
         "importer": f"bvh-retarget/{RETARGETER_VERSION}", "mapping": mapping.name,
         "mapping_links": mapping.links, "estimated_links": mapping.estimated(),
-        "options": opts, "source_frame": frame.to_dict(),
+        "options": opts, "source_frame": frame.to_dict(), "rest_alignment": rest.to_dict(),
         "scale": {"leg": round(s_leg, 6), "arm": round(s_arm, 6), "floor_shift_m": round(floor, 4)},
         "source_fps": round(motion.fps, 4), "source_frames": file_frames}
     lap("clip")
-    from .quality import quality_report
     report = quality_report(clip, ik=ik, problem=problem, targets=targets, corner_contact=corner_contact,
                             corners=corners, cleaning=cleaning, requested_excess=requested_excess,
                             flips_repaired=flips, loop_residual=loop_residual)
+    report["gate"] = verdict(report["summary"], opts["gate"])
     clip.quality = report
     lap("quality")
     return RetargetResult(clip=clip, report=report, source=src, targets=targets, timings=timings)
@@ -468,37 +369,27 @@ def estimate_floor(ik: BobIK, kin, percentile: float) -> float:
     return float(np.percentile(kin.low[..., 2].min(axis=1), percentile))
 
 
-def repair_flips(ik: BobIK, problem: Problem, pose: Pose, spec, max_step: float) -> int:
-    """Re-solve frames where a 3-hinge joint jumped branch (big angle step, small
-    rotation step), warm-started from the frame before. Returns frames re-solved."""
-    flagged = flip_frames(pose.joint_pos, spec, max_step)
-    for t in flagged:
-        sub = _slice_problem(problem, [t])
-        start = Pose(pose.root_pos[t:t + 1].copy(), pose.root_quat[t:t + 1].copy(), pose.joint_pos[t - 1:t].copy())
-        sub.prior = pose.joint_pos[t - 1:t].copy()
-        solved = ik.solve(sub, start, iterations=12)
-        pose.root_pos[t], pose.root_quat[t], pose.joint_pos[t] = solved.root_pos[0], solved.root_quat[0], solved.joint_pos[0]
-    return len(flagged)
-
-
-def flip_frames(joint_pos: np.ndarray, spec, max_step: float) -> list[int]:
-    """Frames t (>= 1) where some 3-hinge joint's angles step more than max_step
-    while its rotation steps less than half as much: an Euler branch flip."""
-    from .joints import compose
-    out = set()
-    col = 0
-    for link in actuated_links(spec):
-        k = len(link.hinges)
-        if k == 3:
-            a = joint_pos[:, col:col + 3]
-            step = np.abs(np.diff(a, axis=0)).max(axis=1)
-            cand = np.nonzero(step > max_step)[0]
-            if cand.size:
-                Rm = compose(link, a)
-                rot_step = Rotation.from_matrix(np.swapaxes(Rm[cand], -1, -2) @ Rm[cand + 1]).magnitude()
-                out.update(int(t) + 1 for t, rs, st in zip(cand, rot_step, step[cand]) if rs < 0.5 * st)
-        col += k
-    return sorted(out)
+def repair_flips(ik: BobIK, problem: Problem, pose: Pose, spec, max_step: float, prior_weight: float,
+                 passes: int = 3) -> int:
+    """Re-solve frames where a 3-hinge joint jumped (big angle step, small rotation
+    step: an Euler branch flip, or a near-gimbal-lock swing of the outer hinges),
+    warm-started from the frame before and pulled toward it with `prior_weight`
+    (the clip's own prior is too weak to hold the outer hinges where the middle one
+    is near 90 deg). A re-solved frame can flag the next, so up to `passes`
+    rounds. Returns frames re-solved."""
+    total = 0
+    for _ in range(passes):
+        flagged = flip_frames(pose.joint_pos, spec, max_step)
+        if not flagged:
+            break
+        for t in flagged:
+            sub = _slice_problem(problem, [t])
+            start = Pose(pose.root_pos[t:t + 1].copy(), pose.root_quat[t:t + 1].copy(), pose.joint_pos[t - 1:t].copy())
+            sub.prior, sub.prior_weight = pose.joint_pos[t - 1:t].copy(), prior_weight
+            solved = ik.solve(sub, start, iterations=12)
+            pose.root_pos[t], pose.root_quat[t], pose.joint_pos[t] = solved.root_pos[0], solved.root_quat[0], solved.joint_pos[0]
+        total += len(flagged)
+    return total
 
 
 def _slice_problem(problem: Problem, frames: list[int]) -> Problem:

@@ -7,8 +7,14 @@
 
 Options: --mapping NAME|FILE, --fps, --loop auto|true|false, --no-ik, --no-plot,
 --set KEY=VALUE (any option of config/retarget.yaml, dotted), --json (print the
-full report). Nothing is written for a file that fails; the others go on, and
-the exit status is 1 if any failed.
+full report), --write-poor. Nothing is written for a file that fails; the
+others go on, and the exit status is 1 if any failed.
+
+The quality gate: a clip whose report is past a threshold of config/retarget.yaml
+(`gate`: end-effector error, orientation error, Euler flips left, stance float,
+penetration) is refused with one line naming the number and its limit, and
+nothing is written; --write-poor writes it anyway, marked poor in its quality
+record (the exit status is still 1). --set gate.KEY=null switches a check off.
 """
 from __future__ import annotations
 
@@ -21,6 +27,7 @@ from pathlib import Path
 import yaml
 
 from .clip import CLIP_SUFFIX
+from .gate import QualityRefused, enforce
 from .quality import format_report
 from .retarget import RetargetError, load_options, retarget_bvh
 
@@ -61,6 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an option")
     parser.add_argument("--json", action="store_true", help="print each full quality report as JSON")
     parser.add_argument("--show-mapping", action="store_true", help="print the mapping for each input and stop")
+    parser.add_argument("--write-poor", action="store_true",
+                        help="write a clip the quality gate refuses anyway, marked poor in its quality record")
     args = parser.parse_args(argv)
 
     if args.shipped:
@@ -108,6 +117,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{head}: FAILED: {exc}", file=sys.stderr, flush=True)
             status = 1
             continue
+        try:
+            poor = enforce(result.report, write_poor=args.write_poor)
+        except QualityRefused as exc:
+            print(f"{head}: {exc}", file=sys.stderr, flush=True)
+            status = 1
+            continue
         clip = result.clip
         if single:
             out = args.out
@@ -119,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{head} -> {path} ({clip.num_frames} frames, {dt:.2f} s, "
               f"{result.clip.provenance['source_frames'] / dt:.0f} source frames/s)")
         print(format_report(result.report))
+        if poor:
+            print(f"{head}: POOR (written anyway, --write-poor): {poor}", file=sys.stderr, flush=True)
+            status = 1
         if not args.no_plot:
             from .plots import draw
             print(f"  picture                {draw(result, path.with_name(clip.name + '.png'))}")

@@ -5,8 +5,11 @@ Service `/bob_retarget/retarget` (bob_interfaces/srv/Retarget): retargets
 `source_path` (a BVH file, or a DeepMimic `*.txt` motion) with `mapping` ("" to
 detect) at `fps`, writes the clip to `output_path` (or `output_dir`/NAME.clip.npz),
 answers with the clip path and its quality report as JSON; bad input gives
-success=false and the reason (the line or joint), and writes nothing. With
-`publish` the clip is then played.
+success=false and the reason (the line or joint), and writes nothing. A clip the
+quality gate refuses (`gate`) gives success=false and the reason with the
+failing numbers, and writes nothing; with the parameter `write_poor` it is
+written anyway, marked poor, and the answer is still success=false with the
+reason (and the clip path). With `publish` a written clip is then played.
 
 Playback: `sensor_msgs/JointState` on `joint_state_topic` (default
 /reference/joint_states) at the clip's rate, and `/tf` for every URDF link
@@ -14,7 +17,7 @@ under the frame prefix `reference/` (world -> reference/pelvis and on, as the
 simulation node publishes its reference ghost), so RViz shows the clip beside
 the simulated Bob. Parameters: `output_dir`, `joint_state_topic`, `publish_tf`,
 `frame_prefix`, `loop_playback`, `play_clip` (a clip to play from the start:
-name or path).
+name or path), `write_poor`.
 """
 from __future__ import annotations
 
@@ -38,6 +41,7 @@ from bob_description.ros_tf import tf_tree
 from bob_interfaces.srv import Retarget
 
 from .clip import CLIP_SUFFIX, Clip, ClipError, load_clip
+from .gate import QualityRefused, enforce
 from .library import resolve_clip
 from .retarget import RetargetError, load_options, retarget_bvh
 from .skeletons import MappingError
@@ -46,8 +50,10 @@ SERVICE = "/bob_retarget/retarget"
 
 
 def retarget_request(source_path: str, output_path: str, mapping: str, fps: float,
-                     output_dir: Path) -> tuple[Clip, Path, dict]:
-    """What the service does, without ROS: returns (clip, path written, report)."""
+                     output_dir: Path, write_poor: bool = False) -> tuple[Clip, Path, dict, Optional[str]]:
+    """What the service does, without ROS: returns (clip, path written, report,
+    the gate's reason where it was written anyway as poor, else None). A clip
+    the gate refuses raises QualityRefused and nothing is written."""
     src = Path(source_path)
     if not source_path:
         raise RetargetError("source_path is empty")
@@ -62,8 +68,9 @@ def retarget_request(source_path: str, output_path: str, mapping: str, fps: floa
     else:
         result = retarget_bvh(src, mapping=mapping or None, options=load_options(overrides={"fps": fps}))
         clip, report = result.clip, result.report
+    poor = enforce(report, write_poor=write_poor)
     out = Path(output_path) if output_path else output_dir / (clip.name + CLIP_SUFFIX)
-    return clip, clip.save(out), report
+    return clip, clip.save(out), report, poor
 
 
 class RetargetNode(Node):
@@ -75,10 +82,12 @@ class RetargetNode(Node):
         self.declare_parameter("frame_prefix", "reference/")
         self.declare_parameter("loop_playback", True)
         self.declare_parameter("play_clip", "")
+        self.declare_parameter("write_poor", False)
         p = lambda name: self.get_parameter(name).value  # noqa: E731
         self.output_dir = Path(p("output_dir"))
         self.prefix = str(p("frame_prefix"))
         self.loop_playback = bool(p("loop_playback"))
+        self.write_poor = bool(p("write_poor"))
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_joints = self.create_publisher(JointState, str(p("joint_state_topic")), qos)
         self.pub_tf = self.create_publisher(TFMessage, "/tf", qos) if bool(p("publish_tf")) else None
@@ -98,21 +107,25 @@ class RetargetNode(Node):
     # -- service -------------------------------------------------------------------------
     def on_retarget(self, request: Retarget.Request, response: Retarget.Response) -> Retarget.Response:
         try:
-            clip, path, report = retarget_request(request.source_path, request.output_path, request.mapping,
-                                                  float(request.fps), self.output_dir)
-        except (RetargetError, MappingError, ClipError, OSError) as exc:
+            clip, path, report, poor = retarget_request(request.source_path, request.output_path, request.mapping,
+                                                        float(request.fps), self.output_dir, self.write_poor)
+        except (RetargetError, MappingError, ClipError, QualityRefused, OSError) as exc:
             response.success = False
             response.message = str(exc)
             self.get_logger().warning(f"retarget refused: {exc}")
             return response
-        response.success = True
+        response.success = poor is None
         response.clip_path = str(path)
         response.report_json = json.dumps(report)
         s = report.get("summary", {})
-        response.message = (f"{clip.name}: {clip.num_frames} frames at {clip.fps:g} fps"
-                            + (f"; penetration {s['penetration_cm']} cm, limit violations {s['limit_violations']}, "
-                               f"end-effector error {s['ee_error_mean_cm']} cm" if s else ""))
-        self.get_logger().info(f"retargeted {request.source_path} -> {path}")
+        if poor:
+            response.message = f"{clip.name}: poor, written anyway (write_poor): {poor}"
+            self.get_logger().warning(f"retargeted {request.source_path} -> {path}, POOR: {poor}")
+        else:
+            response.message = (f"{clip.name}: {clip.num_frames} frames at {clip.fps:g} fps"
+                                + (f"; penetration {s['penetration_cm']} cm, limit violations {s['limit_violations']}, "
+                                   f"end-effector error {s['ee_error_mean_cm']} cm" if s else ""))
+            self.get_logger().info(f"retargeted {request.source_path} -> {path}")
         if request.publish:
             self.play(clip)
         return response

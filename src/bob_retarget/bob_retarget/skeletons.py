@@ -3,7 +3,7 @@
 A mapping (YAML, `config/mappings/*.yaml`) names, for each of Bob's 15 links, the
 source joint whose *global rotation* drives it (the joint at the start of the
 bone: `right_thigh: RightUpLeg`). Optional entries: `ends` (where a bone ends,
-used to align rest poses: a joint name or `JOINT/end` for its End Site; by
+used to align Bob's links on the bones: a joint name or `JOINT/end` for its End Site; by
 default the next mapped joint down the chain, else the first descendant or End
 Site away from the joint), `units`, `up`, `forward`, `tpose_frame`, and
 `signature` (joints that must all be present for the mapping to be picked
@@ -16,7 +16,7 @@ Format (every key but `name` and `links` optional):
     signature: [Hips, LHipJoint, LeftUpLeg, LeftLeg, LowerBack, Spine1, LeftArm]
     units: cmu          # auto | m | cm | mm | inch | foot | cmu | metres per unit (number)
     up: auto            # auto | x | y | z | -x | -y | -z   (source axis pointing up)
-    forward: auto       # auto | same; the axis the character faces in its rest pose
+    forward: auto       # auto | same; the axis the character faces at the start of the take
     tpose_frame: auto   # auto | true | false: is frame 0 an added T-pose to drop?
     links:
       pelvis: Hips
@@ -235,9 +235,10 @@ def _path(motion: BvhMotion, top: int, bottom: int) -> list[int]:
     return chain[::-1]
 
 
-def _last_two_bones(motion: BvhMotion, chain: list[int], rest: np.ndarray) -> tuple[int, int]:
+def _last_two_bones(motion: BvhMotion, chain: list[int], lengths: np.ndarray) -> tuple[int, int]:
     """Start joints of the last two real bones of a chain ending at its last joint
-    (upper arm and forearm above a hand, thigh and shin above a foot).
+    (upper arm and forearm above a hand, thigh and shin above a foot); `lengths`:
+    each joint's distance from its parent (`BvhMotion.bone_lengths`).
 
     Zero-length bones (CMU's LHipJoint -> LeftUpLeg sits at the hip) and twist or
     roll helpers (LeftForeArmRoll) are skipped; "the two longest bones" would not
@@ -246,7 +247,7 @@ def _last_two_bones(motion: BvhMotion, chain: list[int], rest: np.ndarray) -> tu
     starts = []
     for a, b in zip(chain[:-1], chain[1:]):
         helper = any(w in motion.joint_names[b].lower() for w in ("roll", "twist"))
-        if np.linalg.norm(rest[b] - rest[a]) > 1e-6 and not helper:
+        if lengths[b] > 1e-6 and not helper:
             starts.append(a)
     if len(starts) < 2:
         raise MappingError(f"the chain {[motion.joint_names[j] for j in chain]} has fewer than two bones")
@@ -280,7 +281,7 @@ def recognize(motion: BvhMotion) -> Mapping:
                            f"{' or '.join(lacking)} joint (joints: {', '.join(motion.joint_names[:12])}"
                            f"{' ...' if motion.num_joints > 12 else ''}); write a mapping file "
                            f"(see bob_retarget.skeletons)")
-    rest = motion.rest_pose_positions()
+    lengths = motion.bone_lengths()       # as the motion has them: translation channels win
     links: dict[str, str] = {}
     feet = {s: found[(s, "foot")] for s in SIDES}
     hands = {s: found[(s, "hand")] for s in SIDES if (s, "hand") in found}
@@ -296,11 +297,11 @@ def recognize(motion: BvhMotion) -> Mapping:
     if head is not None and torso is not None:
         links["head"] = motion.joint_names[head]
     for s in SIDES:
-        thigh, shin = _last_two_bones(motion, _path(motion, pelvis, feet[s]), rest)
+        thigh, shin = _last_two_bones(motion, _path(motion, pelvis, feet[s]), lengths)
         links[f"{s}_thigh"], links[f"{s}_shin"] = motion.joint_names[thigh], motion.joint_names[shin]
         links[f"{s}_foot"] = motion.joint_names[feet[s]]
         if s in hands and torso is not None:
-            upper_arm, forearm = _last_two_bones(motion, _path(motion, torso, hands[s]), rest)
+            upper_arm, forearm = _last_two_bones(motion, _path(motion, torso, hands[s]), lengths)
             links[f"{s}_upper_arm"] = motion.joint_names[upper_arm]
             links[f"{s}_forearm"] = motion.joint_names[forearm]
             links[f"{s}_hand"] = motion.joint_names[hands[s]]

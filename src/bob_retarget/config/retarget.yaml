@@ -1,4 +1,4 @@
-# Retargeting options (bob_retarget.retarget.RetargetOptions). Every key can be
+# Retargeting options (bob_retarget.retarget.load_options). Every key can be
 # overridden per call (`./bob retarget --set ik.iterations=12`, or the Python API).
 fps: 30.0                 # clip rate, Hz (Bob's control rate)
 loop: auto                # auto | true | false: auto closes clips whose ends meet
@@ -41,6 +41,29 @@ contacts:
 floor:
   percentile: 10          # floor = this percentile of Bob's per-frame lowest point after the transfer
 # An Euler flip: a 3-hinge joint's angles move more than this in one frame while
-# the joint's rotation moves less than half of it; such frames are re-solved
-# from their neighbour.
+# the joint's rotation moves less than half of it (a branch flip, or the outer
+# hinges swinging near gimbal lock); such frames are re-solved from their
+# neighbour, pulled toward it with this prior weight.
 flip_step_rad: 0.5
+flip_prior_weight: 0.3
+# How Bob's links sit on the source bones, from the motion, never from the zero
+# pose (bob_retarget/rest.py): the trunk's rest is its most upright frames, knee
+# and elbow hinge axes come from the take, feet are flat where they stand flat.
+rest:
+  upright_tolerance_deg: 5.0  # trunk rest: frames within this of the take's most upright
+  hinge_min_range_deg: 1.0    # a knee/elbow is a hinge when the shin sweeps a plane in the thigh's frame at least this far ...
+  hinge_min_sweep: 4.0        # ... and this many times its wobble out of that plane (and the plane's normal stands 60+ deg off the bone)
+  stance_height_m: 0.03       # a foot stands flat where ankle and toe are this close to their lowest ...
+  stance_speed_m_s: 0.3       # ... and this slow (Bob's scale)
+  min_frames: 3
+# The quality gate (bob_retarget/gate.py): a clip past any of these is refused
+# (non-zero exit, the failing number, nothing written) unless --write-poor asks
+# for it anyway (marked poor). null switches a check off. Every shipped take
+# passes with room: docs/retargeting.md.
+gate:
+  ee_error_mean_cm: 6.0            # shipped takes: 1.2-4.2
+  ee_error_max_cm: 20.0            # 3.1-11.6
+  orientation_error_mean_deg: 10.0 # 0.7-3.4
+  euler_flips_left: 0              # 0
+  stance_float_max_cm: 5.0         # 0.04-0.94
+  penetration_cm: 1.0              # 0.0

@@ -433,6 +433,10 @@ def test_six_channel_child_joint():
     # bone lengths change when a child joint translates
     length = np.linalg.norm(p[:, 1] - p[:, 0], axis=-1)
     assert not np.isclose(length[0], length[1])
+    # ... and the bone the rest of the pipeline sees is the channels' (median), not the OFFSET
+    assert np.allclose(m.median_translations()[1], [0.5, 2.5, 1.5])
+    assert np.allclose(m.bone_lengths(), [0.0, np.linalg.norm([0.5, 2.5, 1.5]), 1.0])
+    assert np.allclose(m.rest_pose_positions()[1], [0, 5, 0])          # the zero pose: OFFSETs only
 
 
 def test_lenient_but_unambiguous_formatting():

@@ -25,16 +25,12 @@ from bob_retarget.units import detect_frame
 SHARED = Path(__file__).resolve().parents[4] / "shared" / "data" / "bvh"
 STEMS = sorted(shipped_bvh())
 
-# The targets the README states (every shipped take).
+# The targets docs/clips.md states (every shipped take).
 MAX_PENETRATION_CM = 1.0
 MAX_STANCE_FLOAT_CM = 2.0
 MAX_SLIDE_MEAN_CM_S = 10.0
 MAX_SLIDE_PER_STANCE_CM = 10.0
 MAX_EE_MEAN_CM = 5.0
-# Short of the float target, and why (README, "Retargeting"): MASS's backflip
-# lands with the left foot past Bob's ankle range; the IK cannot put the sole on
-# the floor at the landing frame and the root is lifted 10 cm over three frames.
-FLOAT_EXCEPTIONS_CM = {"mass_backflip": 12.0}
 
 
 @pytest.fixture(scope="module")
@@ -61,11 +57,12 @@ def test_every_take_meets_the_targets(results, stem):
     assert np.all(clip.joint_pos >= lo - 1e-9) and np.all(clip.joint_pos <= hi + 1e-9)
     assert s["limit_violations"] == 0
     assert s["penetration_cm"] <= MAX_PENETRATION_CM
-    assert s["stance_float_max_cm"] <= FLOAT_EXCEPTIONS_CM.get(stem, MAX_STANCE_FLOAT_CM)
+    assert s["stance_float_max_cm"] <= MAX_STANCE_FLOAT_CM
     assert s["stance_slide_mean_cm_s"] <= MAX_SLIDE_MEAN_CM_S
     assert s["stance_slide_per_stance_max_cm"] <= MAX_SLIDE_PER_STANCE_CM
     assert s["ee_error_mean_cm"] <= MAX_EE_MEAN_CM
     assert s["euler_flips_left"] == 0
+    assert r.report["gate"]["passed"], r.report["gate"]["failures"]
     assert np.all(np.isfinite(clip.joint_vel)) and np.abs(clip.joint_vel).max() < 40.0
     assert clip.provenance["sha256"] == hashlib.sha256(bvh_path(stem).read_bytes()).hexdigest()
     assert clip.provenance["mapping"] in shipped_mappings()
@@ -173,6 +170,18 @@ def test_shin_twist_follows_the_source(results):
         assert twist["right_shin"] < 12 and twist["left_shin"] < 12, (stem, twist)
 
 
+def test_forearms_bend_in_the_sources_elbow_plane(results):
+    """Bob's elbow hinge sits on the source's elbow axis, found from the motion
+    (bob_retarget.rest): CMU's lies 30 deg off the T-pose's vertical, which a rest
+    alignment from the zero pose put into the forearm as 23-27 deg of twist on the
+    run and the punches. Now the forearms follow within a degree or two."""
+    for stem in ("cmu_run_16_35", "cmu_punching_143_23", "cmu_dive_roll_127_24"):
+        twist = results[stem].report["twist_error_deg"]
+        assert twist["right_forearm"] < 2.0 and twist["left_forearm"] < 2.0, (stem, twist)
+        assert results[stem].clip.provenance["rest_alignment"]["resolved"]["right_forearm"] == \
+            "elbow hinge axis over the take"
+
+
 @pytest.mark.parametrize("stem,row,joint", [("cmu_run_16_35", 86, "LeftFingerBase"),
                                              ("cmu_punching_143_23", 449, "LeftFingerBase"),
                                              ("cmu_jump_spin_kick_88_06", 13, "LeftToeBase")])
@@ -208,10 +217,17 @@ def test_a_glitch_in_a_mapped_joint_does_not_reach_the_clip():
 
 
 def test_cmu_backflip_foot_half_turn_is_undone(results):
+    """CMU 88_01's left foot turns half a turn about its toe line from row 76 on
+    (127 of 202 rows). Without a zero pose to trust, the minority part is turned
+    to match the rest (rows 1-75); either way the take is consistent, and the
+    foot's rest alignment is then read from it: no ankle clamped, the foot
+    follows its source bone within a few degrees."""
     r = results["cmu_backflip_88_01"]
     flips = r.report["cleaning"]["twist_flips"]
-    assert flips and flips[0]["joint"] == "LeftFoot" and flips[0]["frames"] > 100
+    assert len(flips) == 1 and flips[0]["joint"] == "LeftFoot"
+    assert (flips[0]["first_row"], flips[0]["last_row"]) == (1, 75)
     assert not r.report["joint_limits"]["clamped_deg"].get("left_ankle_z")
+    assert r.report["orientation_error_deg"]["left_foot"] < 8.0
 
 
 def test_family_mappings_equal_what_recognition_finds():
@@ -273,8 +289,10 @@ def test_axes_and_units_do_not_change_the_clip():
 
 
 def test_units_and_axes_of_each_family():
+    """Up from head over feet, forward the way the take starts facing (FAIR's rig
+    faces -y at zero, its jump starts facing +y), units from an adult leg."""
     expect = {"cmu_walk_02_01": ("y", "z", "cmu"), "cmu_mjstyle_walk_131_01": ("y", "z", "cmu"),
-              "fair_jump": ("z", "-y", None), "mass_kick_right": ("y", "z", "cm")}
+              "fair_jump": ("z", "y", None), "mass_kick_right": ("y", "z", "cm")}
     for stem, (up, fwd, units) in expect.items():
         motion = read_bvh(bvh_path(stem))
         f = detect_frame(motion, resolve_mapping(motion))

@@ -1,5 +1,6 @@
 """The retarget node as a real process: service round-trip, refusal of a bad
-file, and playback as joint states and TF under `reference/`."""
+file and of a clip the quality gate refuses, and playback as joint states and
+TF under `reference/`."""
 from __future__ import annotations
 
 import json
@@ -15,8 +16,11 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from tf2_msgs.msg import TFMessage  # noqa: E402
 
 from bob_interfaces.srv import Retarget  # noqa: E402
+from bob_retarget.bvh import read_bvh  # noqa: E402
 from bob_retarget.clip import load_clip  # noqa: E402
 from bob_retarget.data import bvh_path  # noqa: E402
+
+import rigs  # noqa: E402
 
 
 def _executable():
@@ -98,4 +102,11 @@ def test_service_round_trip_publish_and_bad_file(node_process, client, tmp_path)
     assert not (tmp_path / "x.clip.npz").exists()
     missing = _call(node, spin_until, Retarget.Request(source_path=str(tmp_path / "none.bvh"), fps=30.0))
     assert not missing.success and "not found" in missing.message
+    # A clip the quality gate refuses: success=false, the failing number, nothing written.
+    legs = tmp_path / "legs.bvh"
+    legs.write_text(rigs.rig_text(rigs.turned_legs(read_bvh(bvh_path("cmu_walk_02_01")))))
+    poor = _call(node, spin_until, Retarget.Request(source_path=str(legs), output_path=str(tmp_path / "legs.clip.npz"),
+                                                    mapping="", fps=30.0, publish=False))
+    assert not poor.success and "quality gate" in poor.message and "cm max > 20" in poor.message, poor.message
+    assert not (tmp_path / "legs.clip.npz").exists()
     assert proc.poll() is None, "the node must survive bad requests"

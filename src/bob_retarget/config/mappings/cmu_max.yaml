@@ -6,7 +6,7 @@ name: cmu_max
 description: CMU mocap, cgspeed 3dsMax-friendly BVH (31 joints)
 signature: [Hips, LHipJoint, LeftHip, LeftKnee, LeftAnkle, lowerback, Chest2, lowerneck, LeftCollar, LeftShoulder, LeftElbow, LeftWrist]
 units: cmu
-up: auto             # detected from the rest pose (y here); stating it would refuse a file turned to Z up
+up: auto             # detected from the motion (head over feet: y here); stating it would refuse a file turned to Z up
 forward: auto
 tpose_frame: auto
 links:

@@ -5,7 +5,7 @@ name: cmu_mb
 description: CMU mocap, cgspeed MotionBuilder-friendly BVH (31 joints)
 signature: [Hips, LHipJoint, LeftUpLeg, LeftLeg, LeftFoot, LowerBack, Spine1, Neck1, LeftShoulder, LeftArm, LeftForeArm, LeftHand]
 units: cmu
-up: auto             # detected from the rest pose (y here); stating it would refuse a file turned to Z up
+up: auto             # detected from the motion (head over feet: y here); stating it would refuse a file turned to Z up
 forward: auto
 tpose_frame: auto        # present in most cgspeed files; detected
 links:

@@ -6,8 +6,8 @@ name: fair
 description: FAIR AnimatedDrawings BVH (27 joints, Spine..Spine3)
 signature: [Hips, Spine, Spine1, Spine2, Spine3, Neck, Head, LeftShoulder, LeftArm, LeftForeArm, LeftHand, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase]
 units: auto
-up: auto             # detected (z here)
-forward: auto        # detected (-y here)
+up: auto             # detected from the motion (z here)
+forward: auto        # the way the take starts facing (+y in the shipped takes; the rig faces -y at zero)
 tpose_frame: auto
 links:
   pelvis: Hips

@@ -4,7 +4,7 @@ name: mass_humanik
 description: MotionBuilder HumanIK Character1_* rig (MASS data, 37 joints)
 signature: [Character1_Hips, Character1_Spine, Character1_Spine1, Character1_Neck, Character1_Head, Character1_LeftUpLeg, Character1_LeftLeg, Character1_LeftFoot, Character1_LeftArm, Character1_LeftForeArm, Character1_LeftHand]
 units: cm
-up: auto             # detected from the rest pose (y here); stating it would refuse a file turned to Z up
+up: auto             # detected from the motion (head over feet: y here); stating it would refuse a file turned to Z up
 forward: auto
 tpose_frame: auto
 links:
