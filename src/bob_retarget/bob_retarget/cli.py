@@ -1,4 +1,4 @@
-"""`./bob clips ...`: list the shipped clips, import DeepMimic motions."""
+"""`./bob clips ...`: list the shipped clips, import DeepMimic motions, bend a walk into turns."""
 from __future__ import annotations
 
 import argparse
@@ -17,7 +17,13 @@ def main(argv: list[str] | None = None) -> int:
     imp.add_argument("files", nargs="+", type=Path)
     imp.add_argument("-o", "--out", type=Path, default=None, help="output folder (default: shipped clips/deepmimic)")
     imp.add_argument("--fps", type=float, default=30.0)
+    bend_p = sub.add_parser("bend", help="a looping clip bent into left and right turns (bob_retarget.bend)")
+    bend_p.add_argument("clip", help="a looping clip, e.g. deepmimic/walk")
+    bend_p.add_argument("--min-rate", type=float, default=45.0, help="deg/s the turn must reach at least")
+    bend_p.add_argument("-o", "--out", type=Path, default=None, help="output folder (default: the clip's own)")
     args = parser.parse_args(argv)
+    if args.action == "bend":
+        return _bend(args)
     if args.action == "list":
         for name, path in available_clips().items():
             clip = load_clip(path)
@@ -37,6 +43,24 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[{i}/{len(args.files)}] {f}: {exc}", file=sys.stderr)
             status = 1
     return status
+
+
+def _bend(args) -> int:
+    from .bend import bend
+    from .library import resolve_clip
+    try:
+        path = resolve_clip(args.clip)
+        clip = load_clip(path)
+        for direction in ("left", "right"):
+            out = bend(clip, direction, args.min_rate)
+            saved = out.save((args.out or path.parent) / out.name)
+            b = out.provenance["bent"]
+            print(f"{args.clip} -> {saved}: {b['cycles']} cycles, {b['rate_deg_s']:+.1f} deg/s, "
+                  f"radius {b['radius_m']:.2f} m, {out.num_frames} frames")
+    except (ClipError, ValueError) as exc:
+        print(f"bob clips bend: {exc}", file=sys.stderr)
+        return 2
+    return 0
 
 
 if __name__ == "__main__":
