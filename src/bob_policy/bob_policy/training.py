@@ -49,6 +49,10 @@ class RunConfig:
     seed: int = 0
     checkpoint_every: int = 20       # iterations
     torch_threads: int = 2
+    # Torch threads while acting (one small forward pass a step, between physics calls):
+    # 1 leaves both cores to the physics; a second torch thread spinning after each pass
+    # took 10 % from the physics in the loop (./bob bench train, docs/benchmarks.md).
+    act_threads: int = 1
     physics_threads: int = 0         # 0: one per core; 1 each when two runs share the machine
 
     # A multi-skill run may begin by distilling its skills' specialists (bob_policy.distill).
@@ -220,6 +224,7 @@ class Trainer:
             hits = misses = 0
             clock = self.clock
             distilling = self.distiller is not None and self.distiller.active(self.samples)
+            torch.set_num_threads(max(1, min(cfg.run.act_threads, cfg.run.torch_threads)))
             with torch.no_grad():
                 for _ in range(cfg.ppo.steps_per_env):
                     with clock("act"):
@@ -258,6 +263,7 @@ class Trainer:
             with clock("gae"):
                 self.storage.compute_returns(last_values, cfg.ppo.gamma, cfg.ppo.lam)
             collect = time.monotonic() - t0
+            torch.set_num_threads(cfg.run.torch_threads)
             if distilling:
                 stats = self.distiller.update(model, self.ppo.optimizer, self.storage, cfg.ppo.epochs,
                                               cfg.ppo.num_minibatches, cfg.ppo.value_coef, clock)
