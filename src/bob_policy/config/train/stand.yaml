@@ -1,0 +1,29 @@
+# Imitate a standing idle take (FAIR's stand-and-wave, 7 s, one-shot): the standing
+# specialist of the adversarial prior's dataset (skill set navigate), so that a
+# prior policy can stop at its goal and stand. From scratch:
+#   ./bob train src/bob_policy/config/train/stand.yaml
+name: stand
+env:
+  clip: bvh/fair_stand_wave_idle
+  num_envs: 128
+  action_scale: 0.2         # rad per unit action, around the reference pose
+  episode_start_s: 0.5
+  episode_end_s: 20.0
+  episode_anneal_samples: 5.0e6
+  fall_bodies: all_but_feet  # DESIGN.md's fall: hands down ends it (the zombie learned to stand on all fours)
+ppo:
+  steps_per_env: 32         # 4096 samples per iteration
+  epochs: 5
+  num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
+  gamma: 0.95
+  lam: 0.95
+  learning_rate: 3.0e-4
+  desired_kl: 0.01
+  actor_hidden: [512, 256]
+  critic_hidden: [512, 256]
+  init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
+run:
+  max_samples: 6.0e6
+  max_wall_s: 7200
+  seed: 1
+  checkpoint_every: 10
