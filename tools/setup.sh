@@ -6,6 +6,7 @@
 #   2. the fixes those wheels need before a rosidl build works (docs/setup.md):
 #      hard-coded build-container paths in their CMake files;
 #   3. system libraries for headless rendering (EGL), installed only when missing;
+#      with BOB_BROWSER=1 also Chromium (the viewer's browser check), only when missing;
 #   4. a colcon build of the workspace (plus vendor/ interface packages that are
 #      not installed), skipped when nothing that affects the build changed.
 #
@@ -51,6 +52,17 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libgl1-mesa-dri >/dev/null
   else
     log "WARNING: libEGL not found; rendering needs 'apt-get install libegl1 libgl1-mesa-dri'"
+  fi
+fi
+
+# -- 3b. a browser, for the viewer's browser check only (BOB_BROWSER=1) -----------
+# `./bob check-viewer` and the viewer's browser test ask for it; nothing else needs it.
+if [ "${BOB_BROWSER:-0}" = 1 ] && ! { command -v chromium >/dev/null && command -v chromedriver >/dev/null; }; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    log "installing Chromium and its driver for the viewer's browser check"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null
+  else
+    log "WARNING: no chromium/chromedriver; the browser check needs 'apt-get install chromium chromium-driver'"
   fi
 fi
 

@@ -10,7 +10,13 @@ simulator in lock-step as well as in real time. The controller comes from the
   path) run by the skill manager (bob_policy.skills): skills switched on
   /skill_select and by strike goals on /task_goal, hits from /bob/events; each
   skill's reference goes out on /bob/reference, each switch as a SKILL_CHANGED
-  event, refused input as a REJECTED event.
+  event, refused input as a REJECTED event;
+- `styles`: one multi-skill policy (`policy`) for the skills of a skill set
+  (`skill_set`: a name in bob_sim's config/skill_sets/ or a YAML path), the skill
+  chosen by the one-hot it feeds the network (bob_policy.styles): /skill_select by
+  name, index or one-hot, switched as training switches; the same skill manager,
+  references, events and rejections as `skills`. A policy whose skill set is not the
+  app's is refused at start-up with the reason.
 With `stats_file` set, the node writes its latency statistics there as JSON when
 it exits (what `./bob bench app` reads).
 """
@@ -151,6 +157,8 @@ class PolicyNode(Node):
         self.declare_parameter("world_config", "")
         self.declare_parameter("control_rate", 30.0)
         self.declare_parameter("stats_file", "")
+        self.declare_parameter("skill_set", "walk_styles")
+        self.declare_parameter("recover_after_fall", 2.0)
         # The simulator runs root_mode `skill`: at a handover it puts Bob on the new reference
         # and sends that state again, and the command waits for it (see on_state).
         self.declare_parameter("handover", False)
@@ -171,8 +179,10 @@ class PolicyNode(Node):
             self.controller = LearnedImitation(resolve_policy(self.get_parameter("policy").value), self.dt)
         elif kind == "skills":
             self._start_skills()
+        elif kind == "styles":
+            self._start_styles()
         else:
-            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy, skills")
+            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy, skills, styles")
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
         self.cpu_times: list[float] = []
@@ -187,15 +197,27 @@ class PolicyNode(Node):
 
     # -- skills ------------------------------------------------------------------------
     def _start_skills(self) -> None:
+        from .skill_controllers import load_skills
+        from .policy_sets import load_policy_set
+
+        pset = load_policy_set(self.get_parameter("policy_set").value)
+        self._start_manager(pset, *load_skills(pset, self.dt, log=self.get_logger().info))
+
+    def _start_styles(self) -> None:
+        from .styles import StylesConfig, load_styles
+
+        p = lambda name: self.get_parameter(name).value  # noqa: E731
+        cfg = StylesConfig(policy=p("policy"), skill_set=p("skill_set"), initial=p("initial_skill"),
+                           recover_after_fall=float(p("recover_after_fall")))
+        pset, controllers, resolved = load_styles(cfg, self.dt, log=self.get_logger().info)
+        self._start_manager(pset, controllers, resolved, [])
+
+    def _start_manager(self, pset, controllers: dict, resolved: dict, problems: list) -> None:
         from bob_description.spec import load_spec
         from bob_sim.world import WorldConfig
 
-        from .skill_controllers import load_skills
-        from .policy_sets import load_policy_set
         from .skills import SkillManager
 
-        pset = load_policy_set(self.get_parameter("policy_set").value)
-        controllers, resolved, problems = load_skills(pset, self.dt, log=self.get_logger().info)
         world = WorldConfig.load(self.get_parameter("world_config").value or None)
         self.manager = SkillManager(pset, controllers, resolved, self.dt, load_spec().link_names,
                                     initial=self.get_parameter("initial_skill").value or None,

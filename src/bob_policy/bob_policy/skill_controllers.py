@@ -13,7 +13,10 @@ whose frame and world placement the skill manager chooses:
   the 4 numbers of bob_sim.envs.strike.StrikeTask.observe (target in the pelvis
   heading frame, hit flag) from the current goal. The PD targets are the
   training environment's: the reference's next frame plus the scaled action,
-  clipped to the joint ranges.
+  clipped to the joint ranges;
+- `StyleSkill`: one skill of a multi-skill policy (one network for several clips,
+  bob_sim.envs.multi_clip): the same observation on its own clip's placed track,
+  then the skill's one-hot, as the training env appends it; the same PD targets.
 """
 from __future__ import annotations
 
@@ -74,22 +77,49 @@ def strike_observation(strike: StrikeInput, root_pos: np.ndarray, root_quat: np.
     return StrikeTask.observe(task, root_pos[None], root_quat[None])[0]
 
 
-class PolicySkill(ReferenceSkill):
+class _PlacedPolicy(ReferenceSkill):
+    """A trained policy on a placed reference track: the training env's imitation
+    observation and its residual PD targets (the reference's next frame plus the scaled
+    action, clipped to the joint ranges)."""
+
+    def _setup(self, layout, policy: LoadedPolicy) -> None:
+        self.obs = ObservationBuilder(layout, None, self.track)
+        self.policy = policy
+        self.scale = policy.action_scale
+        self.lo, self.hi = layout.joint_range.T
+        self._layout = layout
+        self._placed: tuple = (None, self.obs)
+
+    def _builder(self, placement: Placement) -> ObservationBuilder:
+        """The observation builder on the track as placed: rebuilt once per placement,
+        so a step costs no more than in training (no per-step transforms)."""
+        if self._placed[0] is not placement:
+            track = self.track if placement.unmoved else placement.track_to_world(self.track)
+            self._placed = (placement, ObservationBuilder(self._layout, None, track))
+        return self._placed[1]
+
+    def _imitation_observation(self, s: SkillState, frame: int, placement: Placement) -> np.ndarray:
+        self._frame[0] = frame
+        return self._builder(placement).from_state(
+            s.root_pos[None], s.root_quat[None], s.root_lin_vel[None], s.root_ang_vel[None], s.joint_pos[None],
+            s.joint_vel[None], s.body_pos[None], self._frame)[0]
+
+    def act(self, s: SkillState, frame: int, placement: Placement, strike: Optional[StrikeInput]) -> np.ndarray:
+        action = self.policy.act(self.observe(s, frame, placement, strike)[None])[0]
+        return np.clip(self.track.joint_pos[self.index(frame + 1)] + self.scale * action, self.lo, self.hi)
+
+
+class PolicySkill(_PlacedPolicy):
     def __init__(self, folder, model, layout, dt: float):
         meta = read_meta(folder)
         env = meta["config"]["env"]
         self.meta = meta
         super().__init__(env["clip"], model, layout, dt)
-        self.obs = ObservationBuilder(layout, None, self.track)
         self.strike_config = env.get("strike") or None
         self.takes_strike = self.strike_config is not None
-        size = self.obs.size + (STRIKE_OBS if self.takes_strike else 0)
-        self.policy = LoadedPolicy(folder, size, list(layout.joint_names), threads=1)
-        self.scale = self.policy.action_scale
-        self.lo, self.hi = layout.joint_range.T
+        size = ObservationBuilder(layout, None, self.track).size + (STRIKE_OBS if self.takes_strike else 0)
+        self._setup(layout, LoadedPolicy(folder, size, list(layout.joint_names), threads=1))
         self.name = f"policy:{meta.get('name', folder)}"
-        self._layout = layout
-        self._placed: tuple = (None, self.obs)
         if self.takes_strike:
             self._strike = StrikeConfig.from_dict(self.strike_config)
             self._strike_k = limb_strike_frame(self._strike, self.track, layout)
@@ -113,30 +143,37 @@ class PolicySkill(ReferenceSkill):
                                np.zeros(1), np.array([np.mean(c.height)]))[0]
         return target, at
 
-    def _builder(self, placement: Placement) -> ObservationBuilder:
-        """The observation builder on the track as placed: rebuilt once per placement,
-        so a step costs no more than in training (no per-step transforms)."""
-        if self._placed[0] is not placement:
-            track = self.track if placement.unmoved else placement.track_to_world(self.track)
-            self._placed = (placement, ObservationBuilder(self._layout, None, track))
-        return self._placed[1]
-
     def observe(self, s: SkillState, frame: int, placement: Placement,
                 strike: Optional[StrikeInput]) -> np.ndarray:
         """The observation the policy acts on."""
-        self._frame[0] = frame
-        obs = self._builder(placement).from_state(
-            s.root_pos[None], s.root_quat[None], s.root_lin_vel[None], s.root_ang_vel[None], s.joint_pos[None],
-            s.joint_vel[None], s.body_pos[None], self._frame)[0]
+        obs = self._imitation_observation(s, frame, placement)
         if not self.takes_strike:
             return obs
         if strike is None:
             raise ValueError("a strike policy needs a strike input (target and hit flag)")
         return np.concatenate([obs, strike_observation(strike, s.root_pos, s.root_quat)])
 
-    def act(self, s: SkillState, frame: int, placement: Placement, strike: Optional[StrikeInput]) -> np.ndarray:
-        action = self.policy.act(self.observe(s, frame, placement, strike)[None])[0]
-        return np.clip(self.track.joint_pos[self.index(frame + 1)] + self.scale * action, self.lo, self.hi)
+
+class StyleSkill(_PlacedPolicy):
+    """One skill of a multi-skill policy: its clip's reference (placed by the skill
+    manager as the training env places it at a change), the network every skill of the
+    set shares, and the skill's one-hot after the imitation observation (policy.json's
+    `skill_set.one_hot_offset`), as bob_sim.envs.multi_clip.MultiClipReference.observe
+    gives it in training."""
+
+    takes_strike = False
+
+    def __init__(self, clip_name: str, one_hot: np.ndarray, policy: LoadedPolicy, model, layout, dt: float,
+                 name: str):
+        super().__init__(clip_name, model, layout, dt)
+        self._setup(layout, policy)
+        self.one_hot = np.asarray(one_hot, dtype=float)
+        self.name = name
+
+    def observe(self, s: SkillState, frame: int, placement: Placement,
+                strike: Optional[StrikeInput] = None) -> np.ndarray:
+        """The observation the network acts on: the imitation observation, then the one-hot."""
+        return np.concatenate([self._imitation_observation(s, frame, placement), self.one_hot])
 
 
 def build_controller(kind: str, source: str, model, layout, dt: float):

@@ -76,7 +76,9 @@ def parse_selection(name: str, index: int, one_hot: Sequence[float], skills: Seq
     v = np.asarray(one_hot, dtype=float)
     if v.size != len(skills):
         raise SelectionError(f"one_hot has {v.size} entries; the policy set has {len(skills)} skills")
-    if not np.all(np.isfinite(v)) or np.count_nonzero(v == 1.0) != 1 or np.count_nonzero(v) != 1:
+    if not np.all(np.isfinite(v)):
+        raise SelectionError(f"one_hot {v.round(3).tolist()} is not one-hot: it has NaN or infinite entries")
+    if np.count_nonzero(v == 1.0) != 1 or np.count_nonzero(v) != 1:
         raise SelectionError(f"one_hot {v.round(3).tolist()} is not one-hot (one 1.0, the rest 0.0)")
     return skills[int(np.argmax(v))]
 

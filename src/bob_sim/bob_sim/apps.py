@@ -60,7 +60,11 @@ COMMON = (
     AppArg("mode", "lockstep", "lockstep (one control step per command, reproducible) or realtime"),
     AppArg("duration", "0", "simulated seconds before the app ends; 0 runs until stopped"),
     AppArg("record", "", "bag folder to record the app's topics into; empty: no recording"),
+    AppArg("storage", "sqlite3", "the bag's storage: sqlite3 (survives a killed run) or mcap (what Foxglove "
+                                 "opens and Jazzy's and Kilted's `ros2 bag` write by default)"),
     AppArg("rviz", "false", "start RViz with Bob's configuration (needs a ROS 2 distribution)"),
+    AppArg("viewer", "false", "serve a live 3D view with controls in the browser (bob_viewer; prints its URL)"),
+    AppArg("viewer_port", "8080", "the viewer's HTTP port (the next free one if taken)"),
     AppArg("world_config", "", "world YAML (default: bob_sim's config/world.yaml)"),
 )
 
@@ -72,10 +76,26 @@ def _common_nodes(args: dict[str, str], sim_params: dict) -> list[NodeSpec]:
                   "min_subscribers": 2 if recording else 1, **sim_params}
     nodes = [NodeSpec("bob_sim", "sim_node", "bob_sim", sim_params, required=True)]
     if recording:
-        nodes.append(NodeSpec("bob_sim", "recorder_node", "bob_recorder", {"output": args["record"]}))
+        from .bag import STORAGES
+        if args["storage"] not in STORAGES:
+            raise ValueError(f"storage:={args['storage']}: use one of {list(STORAGES)}")
+        nodes.append(NodeSpec("bob_sim", "recorder_node", "bob_recorder",
+                              {"output": args["record"], "storage": args["storage"]}))
     if args["rviz"].lower() in TRUE:
         nodes.append(NodeSpec("rviz2", "rviz2", "rviz2", {"__rviz_config": "bob_description/rviz/bob.rviz"}))
+    if args["viewer"].lower() in TRUE:
+        nodes.append(NodeSpec("bob_viewer", "viewer_node", "bob_viewer", {"port": _port(args["viewer_port"])}))
     return nodes
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 0 <= port <= 65535:
+        raise ValueError(f"viewer_port:={text}: a TCP port, 0-65535 (0: any free one)")
+    return port
 
 
 def _playback(args: dict[str, str]) -> list[NodeSpec]:
@@ -145,20 +165,26 @@ def _strike(args: dict[str, str]) -> list[NodeSpec]:
     # A clip-tracking stand-in has no balance of its own: its root is carried while it
     # runs; a trained policy runs in full physics (the simulator's root_mode `skill`).
     root_mode = "skill" if args["root_mode"] == "auto" else args["root_mode"]
-    script = bool(args["script"])
-    # Lock-step waits for the policy node, the recorder and the script node: none misses a step.
-    # Each step it also waits for the script node to be done with the state, so scripted
-    # selections and goals land on the same step in every run.
     nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": root_mode, "reset_mode": "clip",
-                                 "min_subscribers": 1 + bool(args["record"]) + script,
-                                 "wait_for_done": "bob_script" if script else ""})
+                                 **_scripted(args)})
     nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
                           {"controller": "skills", "policy_set": args["policy_set"],
                            "initial_skill": args["initial_skill"], "world_config": args["world_config"],
                            "stats_file": args["stats"], "handover": root_mode == "skill"}))
-    if script:
-        nodes.append(NodeSpec("bob_sim", "script_node", "bob_script", {"script": args["script"]}))
-    return nodes
+    return nodes + _script_node(args)
+
+
+def _scripted(args: dict[str, str]) -> dict:
+    """The simulator's waits in an app with a policy node and maybe a script node.
+    Lock-step waits for the policy node, the recorder and the script node: none misses a
+    step. Each step it also waits for the script node to be done with the state, so
+    scripted selections and goals land on the same step in every run."""
+    script = bool(args["script"])
+    return {"min_subscribers": 1 + bool(args["record"]) + script, "wait_for_done": "bob_script" if script else ""}
+
+
+def _script_node(args: dict[str, str]) -> list[NodeSpec]:
+    return [NodeSpec("bob_sim", "script_node", "bob_script", {"script": args["script"]})] if args["script"] else []
 
 
 STRIKE = App(
@@ -178,7 +204,47 @@ STRIKE = App(
     build=_strike,
 )
 
-APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION, STRIKE)}
+
+def _styles(args: dict[str, str]) -> list[NodeSpec]:
+    from bob_policy.styles import StylesConfig, start_clip
+    try:
+        recover = float(args["recover_after_fall"])
+    except ValueError:
+        raise ValueError(f"recover_after_fall:={args['recover_after_fall']}: a number of seconds >= 0") from None
+    cfg = StylesConfig(policy=args["policy"], skill_set=args["skill_set"], initial=args["initial_skill"],
+                       recover_after_fall=recover)
+    # Refused here, before a node starts, when the policy's skill set is not the app's.
+    clip = start_clip(cfg)
+    nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": "free", "reset_mode": "clip",
+                                 **_scripted(args)})
+    nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
+                          {"controller": "styles", "policy": args["policy"], "skill_set": args["skill_set"],
+                           "initial_skill": args["initial_skill"], "recover_after_fall": recover,
+                           "world_config": args["world_config"], "stats_file": args["stats"]}))
+    return nodes + _script_node(args)
+
+
+STYLES = App(
+    name="styles",
+    description="One multi-skill policy drives Bob in full physics; /skill_select (name, index or one-hot) "
+                "chooses the skill by the one-hot it feeds the network (walk styles, acrobatics); optionally "
+                "scripted.",
+    arguments=COMMON + (
+        AppArg("policy", "walk_styles", "a shipped multi-skill policy's name (src/bob_policy/policies/) or a "
+                                        "checkpoint folder; its skill set must be the app's"),
+        AppArg("skill_set", "walk_styles", "the skills and the one-hot's order: a name in bob_sim's "
+                                           "config/skill_sets/ or a YAML path"),
+        AppArg("initial_skill", "", "skill to start with (default: the skill set's first)"),
+        AppArg("recover_after_fall", "2.0", "simulated s Bob lies fallen before he is put back on his feet "
+                                            "on the initial skill (0: never)"),
+        AppArg("script", "", "scripted run: selections at simulated times (a name in bob_sim's config/scripts/, "
+                             "e.g. styles_demo, or a YAML path); empty: none"),
+        AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),
+    ),
+    build=_styles,
+)
+
+APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION, STRIKE, STYLES)}
 
 
 def parse_launch_args(items: list[str]) -> dict[str, str]:

@@ -71,6 +71,7 @@ from __future__ import annotations
 import functools
 import operator
 import sqlite3
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -102,6 +103,7 @@ __all__ = [
     "BAG_VERSION",
     "DEFAULT_STORAGE",
     "QOS_PRESETS",
+    "STORAGES",
     "BagError",
     "BagExistsError",
     "BagNotFoundError",
@@ -119,6 +121,8 @@ BAG_VERSION = 9
 #: Storage used when none is given; survives a killed process (see module doc).
 DEFAULT_STORAGE = "sqlite3"
 _STORAGES = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
+#: The storages ``BagRecorder`` writes and every reader here reads.
+STORAGES = tuple(_STORAGES)
 _TYPESTORE = Stores.ROS2_KILTED
 _MAX_PENDING_BYTES = 1 << 20
 
@@ -531,6 +535,8 @@ def _resolve(path: str | Path) -> tuple[Path, bool]:
     if not p.is_dir():
         if p.suffix == ".db3":
             _rollback_hot_journal(p)
+        elif p.suffix == ".mcap":
+            return p, _mcap_complete(p)
         return p, (p.parent / "metadata.yaml").exists()
     if (p / "metadata.yaml").exists():
         return p, True
@@ -542,6 +548,10 @@ def _resolve(path: str | Path) -> tuple[Path, bool]:
         raise BagError(f"unclosed bag {p} (no metadata.yaml) has several storage files {names}")
     f = files[0]
     if f.suffix == ".mcap":
+        if _mcap_complete(f):
+            # A whole MCAP file (its summary and footer there) describes itself: a bag whose
+            # metadata.yaml went missing, or one written by another tool. Read the file.
+            return f, True
         raise BagError(
             f"bag {p} was not closed (no metadata.yaml) and its mcap file {f.name} lacks the "
             "summary/footer written on close; rosbags cannot read it (try `mcap recover`). "
@@ -549,6 +559,19 @@ def _resolve(path: str | Path) -> tuple[Path, bool]:
         )
     _rollback_hot_journal(f)
     return f, False
+
+
+def _mcap_complete(path: Path) -> bool:
+    """Whether an MCAP file was closed: it ends in a footer whose summary can be read
+    (the `mcap` library's reader; a killed writer leaves neither)."""
+    from mcap.exceptions import McapError
+    from mcap.reader import SeekingReader
+
+    try:
+        with open(path, "rb") as f:
+            return SeekingReader(f).get_summary() is not None
+    except (McapError, OSError, ValueError, EOFError, struct.error):
+        return False
 
 
 def _open(path: str | Path) -> tuple[Reader, bool]:

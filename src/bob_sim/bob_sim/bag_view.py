@@ -9,6 +9,10 @@ the RViz-facing contract is checked on machines without RViz.
 
     ./bob view BAG [-o OUT_DIR] [--fps 30]
 writes OUT_DIR/run.mp4, OUT_DIR/frames.png (a contact sheet) and OUT_DIR/last.png.
+
+    ./bob view BAG --live [--port 8080]
+serves the same frames in the live viewer's page instead (bob_viewer.playback), with a
+time slider. Either reads sqlite3 and MCAP bags.
 """
 from __future__ import annotations
 
@@ -173,10 +177,23 @@ def _stamp(msg) -> float:
     return msg.sec + msg.nanosec * 1e-9
 
 
-def render_bag(bag: Path, out: Path, fps: float = 30.0, width: int = 640, height: int = 480,
-               sheet_frames: int = 6) -> dict[str, Path]:
-    import imageio.v2 as imageio
+def update_markers(markers: dict, msg) -> None:
+    """Apply a MarkerArray to the markers shown, keyed by (ns, id), as RViz does:
+    ADD (and MODIFY) puts one, DELETE takes one away, DELETEALL every one."""
+    for mk in msg.markers:
+        key = (mk.ns, mk.id)
+        if mk.action == 0:
+            markers[key] = mk
+        elif mk.action == 3:
+            markers.clear()
+        else:
+            markers.pop(key, None)
 
+
+def bag_frames(bag: Path, fps: float = 30.0) -> tuple[str, list[tuple[float, dict, dict]]]:
+    """Bob's URDF and the frames to draw, `fps` a simulated second, from the bag's
+    /robot_description, /tf and /markers: (sim time, world pose of every TF frame,
+    the markers shown then)."""
     description, frames = None, []
     edges: dict[str, tuple[str, np.ndarray]] = {}
     markers: dict = {}
@@ -185,12 +202,7 @@ def render_bag(bag: Path, out: Path, fps: float = 30.0, width: int = 640, height
         if topic == topics.ROBOT_DESCRIPTION.name:
             description = msg.data
         elif topic == topics.MARKERS.name:
-            for mk in msg.markers:
-                key = (mk.ns, mk.id)
-                if mk.action == 0:
-                    markers[key] = mk
-                else:
-                    markers.pop(key, None)
+            update_markers(markers, msg)
         else:
             if not msg.transforms:
                 continue
@@ -204,6 +216,14 @@ def render_bag(bag: Path, out: Path, fps: float = 30.0, width: int = 640, height
         raise ValueError(f"{bag}: no {topics.ROBOT_DESCRIPTION.name} message; cannot draw Bob")
     if not frames:
         raise ValueError(f"{bag}: no {topics.TF.name} messages; nothing to draw")
+    return description, frames
+
+
+def render_bag(bag: Path, out: Path, fps: float = 30.0, width: int = 640, height: int = 480,
+               sheet_frames: int = 6) -> dict[str, Path]:
+    import imageio.v2 as imageio
+
+    description, frames = bag_frames(bag, fps)
 
     ghost = any(k.startswith(topics.REFERENCE_PREFIX) for k in frames[-1][1])
     scene = SceneBuilder(urdf_visuals(description), ghost, width, height)
@@ -249,7 +269,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fps", type=float, default=30.0)
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
+    parser.add_argument("--live", action="store_true", help="play the bag in the browser (the viewer's page)")
+    parser.add_argument("--port", type=int, default=8080, help="--live: the page's HTTP port (the next free if taken)")
+    parser.add_argument("--host", default="127.0.0.1", help="--live: the address to serve on (0.0.0.0: every one)")
     args = parser.parse_args(argv)
+    if args.live:
+        from bob_viewer.playback import serve
+        return serve(args.bag, args.host, args.port, args.fps)
     out = args.out or args.bag.parent / "view"
     try:
         paths = render_bag(args.bag, out, args.fps, args.width, args.height)

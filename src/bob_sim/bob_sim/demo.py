@@ -3,10 +3,13 @@
 By default the strike app with the scripted demo (config/scripts/strike_demo.yaml):
 about 30 simulated seconds of skill switches (by name, index, one-hot and by a
 strike goal) and strike targets. `--app playback` runs the playback app instead
-(Bob tracking a clip, root held). Either runs in lock-step, records a rosbag2
-bag, evaluates it (tracking error, events; for the strike app the skill
-timeline and the strikes) and renders what RViz would show from the bag, then
-prints where everything went.
+(Bob tracking a clip, root held). `--app styles` runs the styles app: one
+multi-skill policy (the shipped `walk_styles`, or `--policy FOLDER`) for 60
+simulated seconds of style changes every 2-4 s (config/scripts/styles_demo.yaml).
+Each runs in lock-step, records a rosbag2 bag, evaluates it (tracking error,
+events; for the strike app the skill timeline and the strikes; for the styles app
+the style timeline, per-style error, falls and switches) and renders what RViz
+would show from the bag, then prints where everything went.
 """
 from __future__ import annotations
 
@@ -20,31 +23,49 @@ from .bag_view import render_bag
 from .evaluate import evaluate_bag, write_report
 from .runner import LaunchError, run_app
 
+# Per app: (default duration in simulated s, video frames/s, default script).
+DEFAULTS = {"strike": (30.0, 15.0, "strike_demo"), "playback": (6.0, 30.0, ""), "styles": (60.0, 15.0, "styles_demo")}
+STYLES_POLICY = "walk_styles"      # the shipped multi-skill policy the styles demo runs
+
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bob demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--app", default="strike", choices=["strike", "playback"])
+    parser.add_argument("--app", default="strike", choices=list(DEFAULTS))
     parser.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     parser.add_argument("--duration", type=float, default=None,
-                        help="simulated seconds (default: 30 for strike, 6 for playback)")
+                        help="simulated seconds (default: 30 for strike, 6 for playback, 60 for styles)")
     parser.add_argument("--clip", default="walk", help="playback: the clip")
-    parser.add_argument("--script", default="strike_demo", help="strike: the script (name or YAML path)")
+    parser.add_argument("--script", default=None,
+                        help="strike, styles: the script (name or YAML path; default strike_demo, styles_demo)")
     parser.add_argument("--policy-set", default="strike", help="strike: the policy set (name or YAML path)")
+    parser.add_argument("--policy", default=None, help=f"styles: the multi-skill policy (default: the shipped "
+                                                       f"{STYLES_POLICY!r}) or a checkpoint folder")
+    parser.add_argument("--skill-set", default="walk_styles", help="styles: the app's skill set (name or YAML path)")
     parser.add_argument("--mode", default="lockstep", choices=["lockstep", "realtime"])
     parser.add_argument("--fps", type=float, default=None, help="video frames/s (default: 15 strike, 30 playback)")
     args = parser.parse_args(argv)
-    strike = args.app == "strike"
-    duration = args.duration if args.duration is not None else (30.0 if strike else 6.0)
-    fps = args.fps or (15.0 if strike else 30.0)
+    default_duration, default_fps, default_script = DEFAULTS[args.app]
+    duration = args.duration if args.duration is not None else default_duration
+    fps = args.fps or default_fps
+    script = args.script or default_script
     out = args.out or Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S")
     if out.exists():
         print(f"bob demo: {out} exists; choose another --out", file=sys.stderr)
         return 2
     bag = out / "bag"
-    if strike:
-        app_args = {"script": args.script, "policy_set": args.policy_set}
-        what = f"script {args.script}, policy set {args.policy_set}"
+    if args.app == "strike":
+        app_args = {"script": script, "policy_set": args.policy_set}
+        what = f"script {script}, policy set {args.policy_set}"
+    elif args.app == "styles":
+        policy = args.policy or _shipped_styles_policy()
+        if policy is None:
+            print(f"bob demo: no multi-skill policy {STYLES_POLICY!r} is shipped yet (src/bob_policy/policies/); "
+                  f"train one (./bob train src/bob_policy/config/train/walk_styles.yaml) and pass "
+                  f"--policy FOLDER", file=sys.stderr)
+            return 2
+        app_args = {"script": script, "policy": policy, "skill_set": args.skill_set}
+        what = f"script {script}, policy {policy}, skill set {args.skill_set}"
     else:
         app_args = {"clip": args.clip}
         what = args.clip
@@ -73,6 +94,9 @@ def main(argv: list[str] | None = None) -> int:
     if report.skills:
         summary["skills"] = [f"{s['start']:.2f}-{s['end']:.2f} s {s['skill']} ({s['controller']})"
                              for s in report.skills["timeline"]]
+    if report.styles:
+        summary["styles"] = {"switches": report.styles["switches"],
+                             "per_skill": report.styles["per_skill"]}
     print(json.dumps(summary, indent=2))
     for note in report.notes:
         print(f"note    {note}")
@@ -80,6 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     for kind, path in paths.items():
         print(f"{kind:7s} {path}")
     return 0
+
+
+def _shipped_styles_policy():
+    from bob_policy.styles import shipped_styles_policy
+    return shipped_styles_policy(STYLES_POLICY)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,10 @@ In the strike app the ghost is the running skill's clip, placed where the skill
 started (/bob/reference), so this is the error against the selected clip.
 Events (falls, hits, rejections) come from /bob/events; the skill timeline and
 the strike attempts (bob_sim.timeline) from them, /bob/reference and /task_goal.
+Where one network drove several skills (the styles app: every reference names the
+same controller), `styles` has each selection measured (bob_sim.timeline.SwitchRule):
+per skill the tracking error from 1 s after each change and survival, per change the
+falls within 2 s and the time until the error settled, per ordered pair of skills.
 A run with several episodes (resets, a restarted simulator; /bob/state says) is
 reported in total and per episode, on the run's time (bob_sim.timeline.RunClock);
 its plots break at the episodes' boundaries.
@@ -25,8 +29,8 @@ from . import topics
 from .bag import bag_summary, read_bag
 from .bag_view import _compose, _stamp, _tf_matrix
 from .tasks import EventType
-from .timeline import (EventRecord, ReferenceRecord, RunClock, skill_segments, skills_summary, strike_attempts,
-                       strike_summary)
+from .timeline import (EventRecord, ReferenceRecord, RunClock, measure_selections, selections_from_segments,
+                       skill_segments, skills_summary, strike_attempts, strike_summary, styles_summary)
 
 BODIES = ("pelvis", "torso", "head", "right_thigh", "right_shin", "right_foot", "right_upper_arm",
           "right_forearm", "right_hand", "left_thigh", "left_shin", "left_foot", "left_upper_arm",
@@ -55,6 +59,7 @@ class RunReport:
     respawns_at: list = field(default_factory=list)         # run time (s): put back on his feet after a fall
     skills: dict = field(default_factory=dict)              # timeline, per skill (time, controller, error)
     strike: dict = field(default_factory=dict)              # attempts, hits, hit rate, time to hit
+    styles: dict = field(default_factory=dict)              # one network, several skills: selections, switches
     notes: list = field(default_factory=list)               # what a reader must know (stand-ins)
     # Per episode (a reset or a restarted simulator starts one): where it lies on the run's
     # time, its steps, seconds, tracking error, falls and strikes.
@@ -142,13 +147,26 @@ def evaluate_bag(bag: Path) -> RunReport:
         notes.append(f"{len(clock.episodes)} episodes (resets or a restarted simulator): times are on the run's "
                      "time, each episode after the one before; `episodes` has each one's numbers")
     falls_at = [r.time for r in records if r.type == EventType.FALL]
+    respawns_at = [r.time for r in records if r.type == EventType.RESPAWN]
+    styles = _styles(segments, series, falls_at, respawns_at + clock.boundaries)
     return RunReport(bag=str(bag), steps=sum(e.steps for e in clock.episodes),
                      sim_seconds=sum(e.seconds for e in clock.episodes), wall_seconds=summary.duration_ns / 1e9,
                      tracking_error_cm=_tracking(err_global, err_local), events=dict(events), rejected=rejected,
                      falls=len(falls_at), falls_at=falls_at,
-                     respawns_at=[r.time for r in records if r.type == EventType.RESPAWN],
-                     skills=skills, strike=strike, notes=notes,
+                     respawns_at=respawns_at, skills=skills, strike=strike, styles=styles, notes=notes,
                      episodes=_per_episode(clock, placed, records, attempts), series=series)
+
+
+def _styles(segments: list, series: dict, falls_at: list, restarts: list) -> dict:
+    """The selections of a run where one network drove two or more skills (the styles
+    app), measured; {} for any other run."""
+    drivers = {s.controller for s in segments}
+    skills = list(dict.fromkeys(s.skill for s in segments))
+    if len(drivers) != 1 or len(skills) < 2 or any(s.stand_in for s in segments):
+        return {}
+    measured = measure_selections(selections_from_segments(segments, restarts), series["time"],
+                                  {"global": series["global"], "root_relative": series["root_relative"]}, falls_at)
+    return {"controller": drivers.pop(), **styles_summary(measured, skills), "selections": measured}
 
 
 def _per_episode(clock: RunClock, placed: list, records: list, attempts: list) -> list[dict]:

@@ -4,7 +4,8 @@ Subscribes to the app's topics with `raw=True` (the CDR bytes as they arrived),
 with each topic's QoS (transient_local for latched ones, so /robot_description
 is caught however late the recorder starts), and writes them into a rosbag2
 bag (bob_sim.bag: sqlite3, committed every second so a killed run keeps what
-it had). Message time is the receive time on the wall clock, as rosbag2's.
+it had; or MCAP with the parameter `storage:=mcap`, readable once closed).
+Message time is the receive time on the wall clock, as rosbag2's.
 SIGINT, SIGTERM (what a process manager sends) and SIGHUP end the run between
 callbacks (bob_sim.stopping): the recorder first takes in what is still on its way,
 until nothing has come for DRAIN_IDLE_S (at most DRAIN_MAX_S; a second signal:
@@ -22,7 +23,7 @@ from rclpy.node import Node
 from bob_description.ros_node import run_node
 
 from . import topics
-from .bag import BagRecorder
+from .bag import DEFAULT_STORAGE, BagRecorder
 from .stopping import StopRequest
 
 DRAIN_IDLE_S = 0.3
@@ -34,7 +35,7 @@ class RecorderNode(Node):
         super().__init__("bob_recorder")
         self.declare_parameter("output", "")
         self.declare_parameter("topics", [t.name for t in topics.RECORDED])
-        self.declare_parameter("storage", "sqlite3")
+        self.declare_parameter("storage", DEFAULT_STORAGE)      # or "mcap"; another: refused, with the choices
         output = self.get_parameter("output").value
         if not output:
             raise ValueError("parameter 'output' (the bag folder to create) is required")

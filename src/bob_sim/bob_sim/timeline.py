@@ -245,3 +245,135 @@ def skills_summary(segments: list[Segment], series_time, series_err: dict) -> di
     stand_ins = sorted({f"{s.skill}: {s.controller}" for s in segments if s.stand_in})
     return {"timeline": [asdict(s) for s in segments], "switches": max(len(segments) - 1, 0),
             "per_skill": per_skill, "stand_ins": stand_ins}
+
+
+# -- one network, several skills: selections, switches and how they went -----------------
+@dataclass(frozen=True)
+class SwitchRule:
+    """How a run's selections are measured (`./bob eval-bag`'s `styles`, `./bob eval-styles`)."""
+    measure_from_s: float = 1.0         # a skill's tracking error counts from this long after it started
+    fall_window_s: float = 2.0          # a fall this soon after a change is the change's
+    # The error has settled from the first moment after which it stays within
+    # max(tolerance_cm, relative x steady) of the selection's steady error: its median
+    # over the selection's last steady_s (a fall: never settled).
+    settle_tolerance_cm: float = 1.0
+    settle_relative: float = 0.5
+    steady_s: float = 1.0
+
+
+@dataclass(frozen=True)
+class Selection:
+    """A skill held from `start` to `end`, taken over from `previous` (None: it began an
+    episode or Bob's recovery after a fall, not a change)."""
+    skill: str
+    start: float
+    end: float
+    previous: Optional[str] = None
+
+
+def settle_time(t: np.ndarray, err: np.ndarray, start: float, end: float, rule: SwitchRule) -> Optional[float]:
+    """Seconds after `start` from which the error (cm) stays settled until `end`
+    (SwitchRule); None where it never did, or the selection is too short to tell
+    (`long_enough`)."""
+    if not long_enough(start, end, rule):
+        return None
+    inside = (t >= start - 1e-9) & (t < end - 1e-9)
+    tt, e = t[inside], err[inside]
+    steady = e[tt >= end - rule.steady_s - 1e-9]
+    if not steady.size:
+        return None
+    level = float(np.median(steady))
+    above = np.flatnonzero(e > level + max(rule.settle_tolerance_cm, rule.settle_relative * level))
+    if not above.size:
+        return 0.0
+    last = int(above[-1])
+    return None if last + 1 >= tt.size else float(tt[last + 1] - start)
+
+
+def long_enough(start: float, end: float, rule: SwitchRule) -> bool:
+    """Whether a selection is held long enough to tell if its error settled: 2 x steady_s."""
+    return end - start >= 2 * rule.steady_s - 1e-9
+
+
+def measure_selections(selections: Sequence[Selection], t, err: dict, falls_at: Sequence[float],
+                       rule: SwitchRule = SwitchRule()) -> list[dict]:
+    """Per selection: whether Bob fell in it (and how long after its start), its tracking
+    error (cm; `err`: global and root_relative series on times `t`) from
+    `rule.measure_from_s` after its start up to a fall, and whether and when the error
+    settled (`settled`: None where the selection was too short to tell; a fall: False)."""
+    t = np.asarray(t, dtype=float)
+    series = {k: np.asarray(v, dtype=float) for k, v in err.items()}
+    falls = np.asarray(sorted(falls_at), dtype=float)
+    out = []
+    for s in selections:
+        fell = falls[(falls >= s.start - 1e-9) & (falls < s.end - 1e-9)]
+        stop = float(fell[0]) if fell.size else s.end
+        counted = (t >= s.start + rule.measure_from_s - 1e-9) & (t < stop - 1e-9)
+        settle = None if fell.size else settle_time(t, series["root_relative"], s.start, s.end, rule)
+        told = bool(fell.size) or long_enough(s.start, s.end, rule)
+        out.append({
+            "skill": s.skill, "previous": s.previous, "start": s.start, "end": s.end,
+            "held_s": s.end - s.start, "fell": bool(fell.size),
+            "fell_after_s": float(fell[0] - s.start) if fell.size else None,
+            "samples": int(counted.sum()),
+            "error_cm": {k: float(v[counted].mean()) for k, v in series.items()} if counted.any() else None,
+            "settle_s": settle, "settled": (settle is not None) if told else None})
+    return out
+
+
+def _stats(values) -> Optional[dict]:
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if not v.size:
+        return None
+    return {"mean": float(v.mean()), "median": float(np.median(v)), "p90": float(np.percentile(v, 90)),
+            "max": float(v.max())}
+
+
+def styles_summary(measured: list[dict], skills: Sequence[str], rule: SwitchRule = SwitchRule(),
+                   settle_within_s: float = 1.0) -> dict:
+    """Per skill (tracking error from `measure_from_s` after each start, weighted by
+    samples; survival over its selections), per change (falls within `fall_window_s`,
+    settle times) and per ordered pair of skills, from `measure_selections`' rows."""
+    per_skill = {}
+    for name in skills:
+        mine = [m for m in measured if m["skill"] == name]
+        n = sum(m["samples"] for m in mine)
+        err = {k: sum(m["error_cm"][k] * m["samples"] for m in mine if m["error_cm"]) / n
+               for k in ("root_relative", "global")} if n else None
+        falls = sum(m["fell"] for m in mine)
+        per_skill[name] = {"selections": len(mine), "seconds": float(sum(m["held_s"] for m in mine)),
+                           "tracking_error_cm": err, "falls": falls,
+                           "survival": 1 - falls / len(mine) if mine else None}
+    changes = [m for m in measured if m["previous"] is not None]
+
+    def switch_numbers(rows: list[dict]) -> dict:
+        falls = [m for m in rows if m["fell"] and m["fell_after_s"] <= rule.fall_window_s + 1e-9]
+        settled = [m["settle_s"] for m in rows if m["settled"]]
+        told = [m for m in rows if m["settled"] is not None]
+        return {"changes": len(rows), "falls_within_window": len(falls),
+                "fall_rate": len(falls) / len(rows) if rows else None,
+                "settle_s": _stats(settled), "never_settled": sum(m["settled"] is False and not m["fell"] for m in rows),
+                # Of the changes whose settling could be told (a fall, or held 2 x steady_s).
+                f"settled_within_{settle_within_s:g}s": (sum(s <= settle_within_s + 1e-9 for s in settled)
+                                                          / len(told)) if told else None}
+
+    pairs = {f"{a}->{b}": switch_numbers([m for m in changes if m["previous"] == a and m["skill"] == b])
+             for a in skills for b in skills if a != b}
+    return {"rule": asdict(rule), "per_skill": per_skill, "switches": switch_numbers(changes),
+            "pairs": pairs, "pairs_missing": [k for k, v in pairs.items() if not v["changes"]]}
+
+
+def selections_from_segments(segments: list[Segment], restarts: Sequence[float] = ()) -> list[Selection]:
+    """A run's selections from its skill timeline: each segment (but those left on the
+    step they started), taken over from the one before unless it starts an episode (a
+    gap before it, or the first) or at one of `restarts` (an episode's start, Bob put
+    back on his feet after a fall), or repeats the skill before it."""
+    out: list[Selection] = []
+    for s in segments:
+        if s.end - s.start < 1e-6:
+            continue            # left on the step it started (a recovery on the way to the skill wanted)
+        before = out[-1] if out else None
+        change = (before is not None and abs(before.end - s.start) < 1e-6 and before.skill != s.skill
+                  and not any(abs(r - s.start) < 1e-6 for r in restarts))
+        out.append(Selection(s.skill, s.start, s.end, before.skill if change else None))
+    return out

@@ -64,6 +64,15 @@ def plot_timeline(report, path: Path) -> Path:
             bar.plot([a["ended_at"]], [1.25], marker=marker, color=color, ms=9, clip_on=False,
                      label=None if label in seen else label)
             seen.add(label)
+    # One network, several skills (report.styles): each change, and the time its error took to settle.
+    for m in (report.styles or {}).get("selections", []):
+        if m["previous"] is None:
+            continue
+        ax.axvline(m["start"], color="tab:purple", lw=0.6, ls="--")
+        if m["settle_s"] is not None:
+            ax.axvspan(m["start"], m["start"] + max(m["settle_s"], 1e-3), color="tab:purple", alpha=0.12, lw=0,
+                       label=None if "settling" in seen else "settling after a change")
+            seen.add("settling")
     for t in report.falls_at:
         bar.plot([t], [-0.25], marker="v", color="black", ms=8, clip_on=False,
                  label=None if "fall" in seen else "fall")

@@ -2,7 +2,8 @@
 
 Skills switch on /skill_select, strike goals come on /task_goal; `script:=strike_demo`
 sends a scripted run. The app is defined once in bob_sim.apps; `./bob launch strike`
-runs the same definition where `launch` is not installed.
+runs the same definition where `launch` is not installed. `viewer:=true` adds Bob live in the browser
+(bob_viewer, its URL printed), `rviz:=true` RViz, `record:=BAG storage:=mcap` an MCAP bag.
 """
 from bob_sim.apps import APPS
 from bob_sim.launch_support import launch_description
