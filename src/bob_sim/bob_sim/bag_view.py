@@ -19,12 +19,13 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from bob_description.kinematics import parse_urdf
 
 from . import topics
 from .bag import read_bag
@@ -50,29 +51,33 @@ def _rpy_matrix(r, p, y):
 
 
 def urdf_visuals(urdf: str) -> list[Visual]:
-    root = ET.fromstring(urdf)
-    colors = {m.get("name"): tuple(float(v) for v in m.find("color").get("rgba").split())
-              for m in root.findall("material") if m.find("color") is not None}
+    """Every link's visual shapes, read with urdf_parser_py (what ROS tools use)."""
+    from urdf_parser_py import urdf as U
+    robot = parse_urdf(urdf)
+    colors = {m.name: tuple(float(v) for v in m.color.rgba) for m in robot.materials
+              if m.color is not None}
     out = []
-    for link in root.findall("link"):
-        for vis in link.findall("visual"):
-            o = vis.find("origin")
+    for link in robot.links:
+        for vis in link.visuals:
+            o = vis.origin
             mat = np.eye(4)
             if o is not None:
-                mat[:3, 3] = [float(v) for v in o.get("xyz", "0 0 0").split()]
-                mat[:3, :3] = _rpy_matrix(*[float(v) for v in o.get("rpy", "0 0 0").split()])
-            geom = vis.find("geometry")[0]
-            if geom.tag == "sphere":
-                size = (float(geom.get("radius")), 0, 0)
-            elif geom.tag == "cylinder":
-                size = (float(geom.get("radius")), float(geom.get("length")) / 2, 0)
-            elif geom.tag == "box":
-                size = tuple(float(v) / 2 for v in geom.get("size").split())
+                mat[:3, 3] = o.xyz if o.xyz is not None else (0.0, 0.0, 0.0)
+                mat[:3, :3] = _rpy_matrix(*(o.rpy if o.rpy is not None else (0.0, 0.0, 0.0)))
+            geom = vis.geometry
+            if isinstance(geom, U.Sphere):
+                kind, size = "sphere", (float(geom.radius), 0, 0)
+            elif isinstance(geom, U.Cylinder):
+                kind, size = "cylinder", (float(geom.radius), float(geom.length) / 2, 0)
+            elif isinstance(geom, U.Box):
+                kind, size = "box", tuple(float(v) / 2 for v in geom.size)
             else:
                 continue    # meshes: Bob has none
-            m = vis.find("material")
-            rgba = colors.get(m.get("name"), (0.7, 0.7, 0.7, 1)) if m is not None else (0.7, 0.7, 0.7, 1)
-            out.append(Visual(link.get("name"), geom.tag, size, mat, rgba))
+            m = vis.material
+            rgba = (0.7, 0.7, 0.7, 1)
+            if m is not None:
+                rgba = tuple(float(v) for v in m.color.rgba) if m.color is not None else colors.get(m.name, rgba)
+            out.append(Visual(link.name, kind, size, mat, rgba))
     return out
 
 

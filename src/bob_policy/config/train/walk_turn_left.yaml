@@ -24,6 +24,6 @@ ppo:
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
 run:
   max_samples: 8.0e6        # the walk reached 2.1 cm in 3.56 M
-  max_wall_s: 7200
+  max_wall_s: 28800         # counted over resumes
   seed: 1
   checkpoint_every: 10
