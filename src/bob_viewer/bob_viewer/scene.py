@@ -56,7 +56,7 @@ def robot_batches(urdf: str) -> list[Batch]:
     """Bob's URDF visuals, one batch per shape (spheres, cylinders, boxes)."""
     try:
         visuals = urdf_visuals(urdf)
-    except (ET.ParseError, AttributeError, TypeError) as exc:    # not XML, or a visual missing its parts
+    except (ET.ParseError, AttributeError, TypeError, ValueError) as exc:   # not XML or not a URDF (urdf_parser_py)
         raise ValueError(f"the robot description is not a URDF the viewer can read: {exc}") from exc
     if not visuals:
         raise ValueError("the robot description has no visual of a shape the viewer draws (sphere, cylinder, box)")
