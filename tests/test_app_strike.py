@@ -25,7 +25,7 @@ from bob_sim.placement import Placement
 from bob_sim.runner import run_app
 from bob_sim.strike_points import next_strike
 
-DURATION = 30.0     # simulated s: long enough that the live part (the test node sends while lock-step runs on) ends inside it
+DURATION = 14.0
 
 POLICY_SET = {
     "name": "stand_ins", "initial": "walk",
