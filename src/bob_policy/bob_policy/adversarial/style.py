@@ -44,6 +44,7 @@ class AdversarialConfig:
 class StyleReward:
     def __init__(self, cfg: AdversarialConfig, env, seed: int = 0, nthread: int | None = None):
         self.cfg, self.env = cfg, env
+        env.report_state = True
         self.ee = end_effector_index(env.layout.body_names)
         if cfg.kind == "amp":
             tracks = getattr(env.reference, "tracks", None)

@@ -164,6 +164,7 @@ class ImitationEnv:
         self.steps = np.zeros(self.num_envs, dtype=np.int64)     # steps in the current episode
         self.samples = 0
         self.nan_resets = 0
+        self.report_state = False       # info["state"] each step (set by an AMP style reward)
         self._ctrl = np.zeros((self.num_envs, w.model.nu))
 
     # -- the parts, by the names the rest of the code uses ----------------------------
@@ -235,10 +236,11 @@ class ImitationEnv:
             events.update(t.after_step(self, done))
         info = {"terms": terms, "fell": fell, "time_up": time_up & ~fell & ~nan & ~failed, "nan": nan,
                 "task_failed": failed & ~nan, "tracking_error": self.tracking_error(step.bob, step.ref),
-                # What a discriminator judges: the PD targets this step applied, and Bob's state
-                # after it (copied: the ended worlds are reset below).
-                "pd_targets": targets, "state": {k: np.array(v) for k, v in step.bob.items() if k != "local"},
-                **events}
+                "pd_targets": targets, **events}     # the PD targets this step applied (APP judges them)
+        if self.report_state:
+            # Bob's state after the step, for a discriminator (copied: the ended worlds are reset
+            # below); only when asked, it is a copy of every state array each step.
+            info["state"] = {k: np.array(v) for k, v in step.bob.items() if k != "local"}
         if isinstance(self.reference, MultiClipReference):
             info["skill"] = self.reference.skill.copy()     # the skill this step imitated
             changed = self.reference.after_step(self.rng, step.bob)
