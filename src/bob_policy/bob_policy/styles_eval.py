@@ -97,6 +97,7 @@ def evaluate_styles(folder: Path, cfg: StylesEvalConfig = StylesEvalConfig(), ru
     selector = {**(meta["config"]["env"].get("selector") or {}), "hold_s": list(cfg.hold_s)}
     env = ImitationEnv(policy_env_config(meta, num_envs=cfg.worlds, episode_start_s=LONG, episode_end_s=LONG,
                                          seed=cfg.seed, selector=selector))
+    env.report_state = True                 # Bob's state after each step, before any reset (info["state"])
     ref = env.reference
     check_skill_set(meta, ref.skill_set, str(folder))      # the set's YAML may have changed since training
     skills = list(block["skills"])
