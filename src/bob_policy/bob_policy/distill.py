@@ -12,6 +12,10 @@ action instead of the student's, so early states are the experts' own. The criti
 learns the returns of what was executed at the same time, so that PPO, which takes
 over after `samples`, starts from a value function as well as a policy.
 
+A skill may have no expert (`experts: {jump: null}`: no specialist imitates its clip
+yet): its worlds act with the student's sample and are left out of the regression,
+so it learns by PPO alone, after the phase.
+
 Why: the original work's multi-skill walk took 207 M samples of PPO from scratch;
 the specialists already know each skill. Imitation from experts is what the
 literature uses to cut that (e.g. policy distillation, Rusu et al. 2016).
@@ -33,7 +37,7 @@ from .ppo.clock import PhaseClock
 
 @dataclass
 class DistillConfig:
-    experts: dict = field(default_factory=dict)   # skill name -> policy (a shipped name or a folder)
+    experts: dict = field(default_factory=dict)   # skill name -> policy (a shipped name or a folder), or null
     samples: float = 4e6                          # the distillation phase; PPO fine-tunes after it
     beta: tuple = (1.0, 0.0)                      # P(execute the expert's action), annealed over the phase
     learning_rate: float = 3e-4
@@ -42,8 +46,9 @@ class DistillConfig:
     @classmethod
     def from_dict(cls, d: dict) -> "DistillConfig":
         cfg = from_mapping(cls, d, "run.distill")
-        if not cfg.experts:
-            raise ValueError("run.distill.experts: name the expert of every skill, e.g. {walk: walk}")
+        if not any(cfg.experts.values()):
+            raise ValueError("run.distill.experts: name the expert of every skill (null for one without), "
+                             "e.g. {walk: walk}")
         if not (len(cfg.beta) == 2 and all(0.0 <= float(b) <= 1.0 for b in cfg.beta)):
             raise ValueError(f"run.distill.beta: {list(cfg.beta)}; expected [start, end] in 0..1")
         return cfg
@@ -66,11 +71,15 @@ class Distiller:
         joints = list(env.layout.joint_names)
         self.experts = []
         for name in skills.skills:
+            if cfg.experts[name] is None:
+                self.experts.append(None)           # learned by PPO alone
+                continue
             expert = LoadedPolicy(resolve_policy(str(cfg.experts[name])), self.obs_size, joints)
             if abs(expert.action_scale - env.cfg.action_scale) > 1e-9:
                 raise ValueError(f"run.distill.experts.{name}: acts at scale {expert.action_scale}, "
                                  f"this env at {env.cfg.action_scale}")
             self.experts.append(expert)
+        self.has_expert = np.array([e is not None for e in self.experts])
         self.labels: list[torch.Tensor] = []
 
     def active(self, samples: int) -> bool:
@@ -83,12 +92,12 @@ class Distiller:
     @torch.no_grad()
     def label(self, obs: torch.Tensor, skill: Optional[np.ndarray] = None) -> torch.Tensor:
         """Each world's expert action (its mean), by the skill it imitates (default: the
-        env's current selection)."""
+        env's current selection); NaN for a skill with no expert."""
         skill = self.env.reference.skill if skill is None else skill
-        out = torch.zeros(obs.shape[0], self.env.num_actions)
+        out = torch.full((obs.shape[0], self.env.num_actions), float("nan"))
         for c, expert in enumerate(self.experts):
             rows = np.flatnonzero(skill == c)
-            if rows.size:
+            if rows.size and expert is not None:
                 out[rows] = torch.from_numpy(expert.act(obs[rows, :self.obs_size].numpy()))
         return out
 
@@ -98,6 +107,7 @@ class Distiller:
         label = self.label(obs)
         self.labels.append(label)
         use_expert = torch.from_numpy(self.rng.random(obs.shape[0]) < self.beta(samples))
+        use_expert &= torch.from_numpy(self.has_expert[self.env.reference.skill])
         return torch.where(use_expert[:, None], label, action)
 
     def update(self, model, optimizer, storage, epochs: int, num_minibatches: int, value_coef: float,
@@ -120,7 +130,9 @@ class Distiller:
             for i in range(num_minibatches):
                 idx = perm[i * size:(i + 1) * size]
                 obs_n = model.normalizer(obs[idx])
-                bc = (model.actor(obs_n) - labels[idx]).square().mean()
+                labelled = ~torch.isnan(labels[idx, 0])     # worlds whose skill has an expert
+                diff = (model.actor(obs_n) - labels[idx])[labelled]
+                bc = diff.square().mean() if diff.numel() else diff.sum()
                 value = (model.critic(obs_n).squeeze(-1) - returns[idx]).square().mean()
                 loss = self.cfg.bc_weight * bc + value_coef * value
                 clock.lap("update_forward")

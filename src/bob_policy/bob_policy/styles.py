@@ -24,7 +24,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from bob_sim.envs.multi_clip import SkillSet
+from bob_sim.envs.multi_clip import SkillSet, entry_frames
 
 from .checkpoint import CheckpointError, read_meta
 from .policy_sets import PolicySet, Resolved, SkillSpec, SwitchConfig
@@ -89,15 +89,20 @@ def check_skill_set(meta: dict, skill_set: SkillSet, where: str) -> dict:
 def styles_policy_set(skill_set: SkillSet, tracks: dict, velocity_weight: float, initial: str = "",
                       recover_after_fall: float = 2.0, source: str = "") -> PolicySet:
     """The policy set the skill manager runs the styles with: the skill set's skills in
-    its order, each matched on the frames training matches on (a loop: every frame; a
-    one-shot clip: all but its last), switched as training switches (at once)."""
+    its order, each matched on the frames training matches on (the set's `frames`, else a
+    loop's every frame and a one-shot clip's all but its last), switched as training
+    switches: at once, or for a skill left at its cycle's end (`leave: cycle_end`, a
+    flip) on that cycle's last frame."""
     if initial and initial not in skill_set.skills:
         raise StylesError(f"initial skill {initial!r} is not one of the skill set's {list(skill_set.skills)}")
     specs = []
-    for name, clip in zip(skill_set.skills, skill_set.clips):
+    for i, (name, clip) in enumerate(zip(skill_set.skills, skill_set.clips)):
         t = tracks[name]
-        frames = None if t.loop else (0, t.num_frames - 1)
-        specs.append(SkillSpec(name, (clip,), frames=frames))
+        window = entry_frames(t, skill_set.entry_frames(i), clip)
+        # A loop's whole cycle is match_window's default; anything narrower is passed on.
+        frames = None if (t.loop and len(window) == t.num_frames) else (window.start, window.stop)
+        leave = (t.num_frames - 1, t.num_frames) if skill_set.leave_rule(i) == "cycle_end" else None
+        specs.append(SkillSpec(name, (clip,), frames=frames, leave_frames=leave))
     switch = SwitchConfig(planted_foot=False, max_wait=0.0, velocity_weight=velocity_weight)
     return PolicySet(skill_set.name, initial or skill_set.skills[0], tuple(specs), return_after_strike=False,
                      switch=switch, source=source, recover_after_fall=recover_after_fall)

@@ -235,3 +235,35 @@ def test_eval_styles_measures_skills_switches_and_recognition_deterministically(
     rec = a["recognition"]
     assert rec["windows"] > 0 and rec["per_skill"]["walk"] == 1.0
     assert np.array(rec["confusion"]["counts"]).sum() == rec["windows"]
+
+
+def test_acrobatics_in_the_app_a_flip_is_left_only_once_it_has_landed(tmp_path):
+    """Skill set acrobatics: the stand hands over to a selected flip at once, on the
+    flip's entry frames; a selection made mid-flip waits for the flip's cycle to end,
+    as training's change does (MultiClipReference with leave: cycle_end)."""
+    from pathlib import Path
+    from bob_policy.training import main as train
+    config = Path(__file__).resolve().parents[3] / "src/bob_policy/config/train/acrobatics.yaml"
+    assert train([str(config), "--max-samples", "0", "--num-envs", "1", "--out", str(tmp_path)]) in (0, None)
+    folder = tmp_path / "latest"
+    pset, controllers, resolved = load_styles(StylesConfig(policy=str(folder), skill_set="acrobatics"), DT,
+                                              log=lambda _: None)
+    assert pset.initial == "stand" and pset.skill("backflip").leave_frames is not None
+    model, layout, _ = load_bob()
+    manager = SkillManager(pset, controllers, resolved, DT, layout.body_names)
+    env = _env(folder, 1)
+    env.reset_at(np.array([0]))                    # standing: skill 0, its first frame
+    manager.step(_state(env, 0, step=0))
+    assert manager.select(name="backflip") is None
+    manager.step(_state(env, 0, step=1))
+    assert manager.current == "backflip" and 0 <= manager.frame(DT) < 4
+    n = controllers["backflip"].track.num_frames
+    assert manager.select(name="stand") is None    # mid-flip: held
+    left_on = None
+    for k in range(2, 3 * n):
+        on = int(controllers["backflip"].index(manager.frame(k * DT)))    # the flip's frame at this step
+        manager.step(_state(env, 0, step=k))
+        if manager.current == "stand":
+            left_on = on
+            break
+    assert left_on == n - 1, (left_on, n)          # the cycle's last frame: landed

@@ -1,5 +1,6 @@
 """PPO training, checkpoints (no pickle) and deterministic evaluation, on tiny budgets."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -393,3 +394,26 @@ def test_distillation_hands_over_to_ppo_and_refuses_a_missing_expert(tmp_path):
     assert trainer.history[-1]["kl"] > 0          # PPO's own update ran
     with pytest.raises(ValueError, match="no expert for"):
         Trainer(_styles_config(tmp_path, {"experts": {"walk": "walk"}}), tmp_path / "other")
+
+
+def test_a_skill_without_an_expert_acts_on_its_own_and_is_left_out_of_the_regression(tmp_path):
+    """experts: {skill: null}: no specialist for that clip yet. Its worlds execute the
+    student's sample even at beta 1, and the distillation update stays finite."""
+    experts = {"walk": "walk", "zombie_walk": None, "stealthy_walk": None}
+    cfg = _styles_config(tmp_path, {"experts": experts, "samples": 1e9}, max_samples=1024)
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.train("test", close=False)
+    assert all(r["distilling"] for r in trainer.history)
+    assert math.isfinite(trainer.history[-1]["bc_loss"]) and math.isfinite(trainer.history[-1]["value_loss"])
+    env, distiller = trainer.env, trainer.distiller
+    obs = torch.as_tensor(env.reset(), dtype=torch.float32)
+    env.reference.skill[:] = np.arange(env.num_envs) % 3
+    student = torch.full((env.num_envs, env.num_actions), 7.0)
+    executed = distiller.act(obs, student, samples=0)                  # beta = 1: experts wherever they exist
+    walk = env.reference.skill == 0
+    assert torch.isfinite(executed).all()
+    assert torch.all(executed[~walk] == 7.0) and not torch.any(executed[walk] == 7.0)
+    env.close()
+    with pytest.raises(ValueError, match="name the expert"):
+        Trainer(_styles_config(tmp_path, {"experts": {"walk": None, "zombie_walk": None, "stealthy_walk": None}}),
+                tmp_path / "none")

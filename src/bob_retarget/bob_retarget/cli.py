@@ -1,4 +1,5 @@
-"""`./bob clips ...`: list the shipped clips, import DeepMimic motions, bend a walk into turns."""
+"""`./bob clips ...`: list the shipped clips, import DeepMimic motions, bend a walk into turns,
+hold a pose as a standing clip."""
 from __future__ import annotations
 
 import argparse
@@ -21,9 +22,18 @@ def main(argv: list[str] | None = None) -> int:
     bend_p.add_argument("clip", help="a looping clip, e.g. deepmimic/walk")
     bend_p.add_argument("--min-rate", type=float, default=45.0, help="deg/s the turn must reach at least")
     bend_p.add_argument("-o", "--out", type=Path, default=None, help="output folder (default: the clip's own)")
+    hold_p = sub.add_parser("hold", help="one frame of a clip held still, as a looping standing clip "
+                                          "(bob_retarget.hold)")
+    hold_p.add_argument("clip", help="the clip whose pose is held, e.g. deepmimic/backflip")
+    hold_p.add_argument("--frame", type=int, default=0, help="the frame held (default: the first)")
+    hold_p.add_argument("--seconds", type=float, default=2.0, help="the loop's length")
+    hold_p.add_argument("--name", required=True, help="the new clip's name, e.g. stand")
+    hold_p.add_argument("-o", "--out", type=Path, default=None, help="output folder (default: the clip's own)")
     args = parser.parse_args(argv)
     if args.action == "bend":
         return _bend(args)
+    if args.action == "hold":
+        return _hold(args)
     if args.action == "list":
         for name, path in available_clips().items():
             clip = load_clip(path)
@@ -45,6 +55,12 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
+def _source_folder(path: Path) -> Path:
+    """The folder a clip file really lies in: a colcon --symlink-install share folder
+    holds links to the source tree's clips, and a new clip belongs beside those."""
+    return path.resolve().parent
+
+
 def _bend(args) -> int:
     from .bend import bend
     from .library import resolve_clip
@@ -53,12 +69,26 @@ def _bend(args) -> int:
         clip = load_clip(path)
         for direction in ("left", "right"):
             out = bend(clip, direction, args.min_rate)
-            saved = out.save((args.out or path.parent) / out.name)
+            saved = out.save((args.out or _source_folder(path)) / out.name)
             b = out.provenance["bent"]
             print(f"{args.clip} -> {saved}: {b['cycles']} cycles, {b['rate_deg_s']:+.1f} deg/s, "
                   f"radius {b['radius_m']:.2f} m, {out.num_frames} frames")
     except (ClipError, ValueError) as exc:
         print(f"bob clips bend: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _hold(args) -> int:
+    from .hold import hold
+    from .library import resolve_clip
+    try:
+        path = resolve_clip(args.clip)
+        out = hold(load_clip(path), args.frame, args.seconds, args.name)
+        saved = out.save((args.out or _source_folder(path)) / out.name)
+        print(f"{args.clip} frame {args.frame} -> {saved}: held {args.seconds:g} s, {out.num_frames} frames")
+    except (ClipError, ValueError) as exc:
+        print(f"bob clips hold: {exc}", file=sys.stderr)
         return 2
     return 0
 

@@ -509,6 +509,54 @@ def test_a_bad_skill_set_or_selector_is_refused(tmp_path):
         ImitationConfig.from_dict({"selector": {}, "strike": {"limb": "right_foot"}})
 
 
+def test_acrobatics_flips_are_entered_standing_and_left_only_once_landed():
+    """Skill set acrobatics: a change that falls due mid-flip waits for the flip's cycle
+    to end; a flip is taken up on its entry frames [0, 4) only; the stand takes over at once."""
+    cfg = ImitationConfig.from_dict({"num_envs": 16, "episode_start_s": 20.0,
+                                     "selector": {"skill_set": "acrobatics", "hold_s": [0.2, 0.3]}})
+    env = ImitationEnv(cfg, nthread=1)
+    try:
+        ref = env.reference
+        assert ref.skill_set.skills == ("stand", "backflip", "sideflip", "jump")
+        flips = np.array([ref.skill_set.leave_rule(i) == "cycle_end" for i in range(4)])
+        assert flips.tolist() == [False, True, True, True]
+        env.reset()
+        seen_flip_change = seen_stand_change = False
+        for _ in range(150):
+            before_skill, before_frame = ref.skill.copy(), ref.frame.copy()
+            _, _, done, info = env.step(np.zeros((16, env.num_actions)))
+            ch = info["selection_changed"] & ~done
+            for w in np.flatnonzero(ch):
+                was = before_skill[w]
+                if flips[was]:
+                    # Left at its cycle's end only: the step reached the cycle's last frame.
+                    n = ref.num_frames[was]
+                    assert (before_frame[w] + 1) % n == n - 1, (w, before_frame[w])
+                    seen_flip_change = True
+                else:
+                    seen_stand_change = True
+                if flips[ref.skill[w]]:
+                    assert 0 <= ref.frame[w] < 4          # entered standing, before the crouch
+            # A due change in a flip mid-air is held: hold ran out but nothing changed.
+        assert seen_flip_change and seen_stand_change
+    finally:
+        env.close()
+
+
+def test_a_skill_sets_entry_frames_and_leave_rule_are_checked(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    for entry, reason in (("frames: [4, 2]", "frames must be"), ("leave: landed", "leave must be one of"),
+                          ("enter: [0, 4]", "unknown keys")):
+        bad.write_text(f"skills:\n  - {{name: stand, clip: deepmimic/stand}}\n"
+                       f"  - {{name: backflip, clip: deepmimic/backflip, {entry}}}\n")
+        with pytest.raises(ValueError, match=reason):
+            ImitationConfig.from_dict({"num_envs": 1, "selector": {"skill_set": str(bad)}})
+    bad.write_text("skills:\n  - {name: stand, clip: deepmimic/stand}\n"
+                   "  - {name: backflip, clip: deepmimic/backflip, frames: [0, 900]}\n")
+    with pytest.raises(ValueError, match="run past"):
+        ImitationEnv(ImitationConfig.from_dict({"num_envs": 1, "selector": {"skill_set": str(bad)}}), nthread=1)
+
+
 def test_the_navigate_task_is_one_file_and_a_config_entry():
     """envs/tasks/navigate.py, named in config: goals around Bob, DeepMimic's reward,
     the direction and distance in the observation, success within the radius."""

@@ -11,7 +11,12 @@ placement (a turn about the vertical and a shift on the floor) that carries its
 clip's reference to where Bob took it up.
 
 A skill set (which clips, in the one-hot's order) is data: a YAML per set in
-bob_sim/config/skill_sets/.
+bob_sim/config/skill_sets/. A skill may say where a change may take it up and leave
+it (acrobatics: a flip is entered standing, at its cycle's start, and left only once
+it has landed, at its cycle's end; a walk anywhere): per skill, `frames: [first, end)`
+are the frames a change may start it on, and `leave: cycle_end` holds a due change
+until the running cycle ends (the original switched every skill at a cycle boundary;
+for walks at once is as good and this keeps the walk styles' training unchanged).
 """
 from __future__ import annotations
 
@@ -32,11 +37,22 @@ from .reference import ReferenceTrack
 from .rotations import heading, quat_conj, quat_mul, quat_rotate, rotate_yaw, yaw_quat
 
 
+LEAVE_RULES = ("any", "cycle_end")
+
+
 @dataclass(frozen=True)
 class SkillSet:
     name: str
     skills: tuple          # skill names, the one-hot's order
     clips: tuple           # the clip each imitates
+    frames: tuple = ()     # per skill: (first, end) frames a change may start it on, or None (all)
+    leave: tuple = ()      # per skill: "any" (a change takes it over at once) or "cycle_end"
+
+    def entry_frames(self, i: int) -> Optional[tuple]:
+        return self.frames[i] if self.frames else None
+
+    def leave_rule(self, i: int) -> str:
+        return self.leave[i] if self.leave else "any"
 
     @classmethod
     def load(cls, name_or_path: str) -> "SkillSet":
@@ -54,7 +70,32 @@ class SkillSet:
         names = tuple(str(e["name"]) for e in entries)
         if len(set(names)) != len(names):
             raise ValueError(f"skill set {path}: a skill name is repeated: {list(names)}")
-        return cls(name=str(data.get("name", path.stem)), skills=names, clips=tuple(str(e["clip"]) for e in entries))
+        for e in entries:
+            unknown = set(e) - {"name", "clip", "frames", "leave"}
+            if unknown:
+                raise ValueError(f"skill set {path}: skill {e['name']!r} has unknown keys {sorted(unknown)} "
+                                 "(known: name, clip, frames, leave)")
+        return cls(name=str(data.get("name", path.stem)), skills=names, clips=tuple(str(e["clip"]) for e in entries),
+                   frames=tuple(_frames(e, path) for e in entries), leave=tuple(_leave(e, path) for e in entries))
+
+
+def _frames(entry: dict, path) -> Optional[tuple]:
+    f = entry.get("frames")
+    if f is None:
+        return None
+    if not (isinstance(f, (list, tuple)) and len(f) == 2 and all(isinstance(v, int) and not isinstance(v, bool)
+                                                                 for v in f) and 0 <= f[0] < f[1]):
+        raise ValueError(f"skill set {path}: skill {entry['name']!r}: frames must be [first, end) with "
+                         f"0 <= first < end, got {f!r}")
+    return (int(f[0]), int(f[1]))
+
+
+def _leave(entry: dict, path) -> str:
+    rule = entry.get("leave", "any")
+    if rule not in LEAVE_RULES:
+        raise ValueError(f"skill set {path}: skill {entry['name']!r}: leave must be one of {list(LEAVE_RULES)}, "
+                         f"got {rule!r}")
+    return rule
 
 
 @dataclass
@@ -73,14 +114,27 @@ class SelectorConfig:
         return cfg
 
 
+def entry_frames(track: ReferenceTrack, frames: Optional[tuple], clip: str) -> range:
+    """The frames a change may start `track` on: the skill set's window, else every
+    frame of a loop and all but a one-shot clip's last."""
+    last = track.num_frames if track.loop else track.num_frames - 1
+    if frames is None:
+        return range(last)
+    if frames[1] > last:
+        raise ValueError(f"clip {clip!r}: frames {list(frames)} run past its {last} frames a change may start on")
+    return range(*frames)
+
+
 class MultiClipReference:
     def __init__(self, cfg: SelectorConfig, model, layout, control_dt: float, num_envs: int):
         self.cfg = cfg
         self.skill_set = SkillSet.load(cfg.skill_set)
         self.tracks = [ReferenceTrack.build(load_clip(resolve_clip(c), layout), model, layout, control_dt)
                        for c in self.skill_set.clips]
-        self.matchers = [FrameMatcher(t, range(t.num_frames if t.loop else t.num_frames - 1), cfg.velocity_weight)
-                         for t in self.tracks]
+        self.matchers = [FrameMatcher(t, entry_frames(t, self.skill_set.entry_frames(i), self.skill_set.clips[i]),
+                                      cfg.velocity_weight) for i, t in enumerate(self.tracks)]
+        self.at_cycle_end_only = np.array([self.skill_set.leave_rule(i) == "cycle_end"
+                                           for i in range(len(self.tracks))])
         self.dt = control_dt
         self.num_skills = len(self.tracks)
         self.frame = np.zeros(num_envs, dtype=np.int64)       # absolute frame within the selected clip
@@ -193,7 +247,9 @@ class MultiClipReference:
         self.hold -= 1
         n = self.num_frames[self.skill]
         ended = ~self.loop[self.skill] & (self.frame >= n - 1)
-        due = np.flatnonzero((self.hold <= 0) | ended)
+        # A skill left at its cycle's end (a flip) holds a due change until it has landed.
+        may_leave = ~self.at_cycle_end_only[self.skill] | ((self.frame + 1) % n == 0) | ended
+        due = np.flatnonzero(((self.hold <= 0) & may_leave) | ended)
         self.changed[:] = False
         if due.size == 0:
             return due
