@@ -40,9 +40,12 @@ class ClipPairs:
 
 def record_policy_pairs(policy: str, noise: float, episodes: int = 64, seconds: float = 4.0, seed: int = 0,
                         nthread: int | None = None) -> np.ndarray:
-    """(N, features) of (s, a) pairs from a specialist run in its own env, its actions
-    with Gaussian noise of `noise`, from reference state initialisation; states
-    after a fall are not kept."""
+    """(N, features) of (s, a) pairs from a specialist run in its own env (its task
+    too: punch_strike sees its strike target, drawn as in its training), its actions
+    with Gaussian noise of `noise`, from reference state initialisation; states after
+    a fall, or after the episode ended, are not kept: a one-shot clip's (the punch's)
+    ends at the clip's end, and past it the expert would be recorded holding the last
+    frame, a state it never trained in (a third of the punch's pairs)."""
     folder = resolve_policy(policy)
     meta = read_meta(folder)
     cfg = policy_env_config(meta, num_envs=episodes, seed=seed, episode_start_s=seconds, episode_end_s=seconds)
@@ -61,7 +64,8 @@ def record_policy_pairs(policy: str, noise: float, episodes: int = 64, seconds: 
             alive &= ~info["fell"] & ~info["nan"]
             if alive.any():
                 rows.append(np.concatenate([state_features(before, ee), info["pd_targets"]], axis=1)[alive])
-            if done.all():
+            alive &= ~done
+            if not alive.any():
                 break
         return np.concatenate(rows) if rows else np.zeros((0, 0))
     finally:
@@ -71,12 +75,14 @@ def record_policy_pairs(policy: str, noise: float, episodes: int = 64, seconds: 
 class PolicyPairs:
     """APP's dataset: (s, a) pairs recorded from every skill's specialist, sampled evenly."""
 
-    def __init__(self, skill_set: str, experts: dict, noise: float, seed: int = 0, nthread: int | None = None):
+    def __init__(self, skill_set: str, experts: dict, noise: float, seed: int = 0, nthread: int | None = None,
+                 episodes: int = 64, seconds: float = 4.0):
         skills = SkillSet.load(skill_set)
         missing = sorted(set(skills.skills) - set(experts))
         if missing:
             raise ValueError(f"APP dataset {skills.name}: no specialist for {missing}")
-        self.pairs = [record_policy_pairs(experts[s], noise, seed=seed, nthread=nthread) for s in skills.skills]
+        self.pairs = [record_policy_pairs(experts[s], noise, episodes, seconds, seed=seed, nthread=nthread)
+                      for s in skills.skills]
         for name, p in zip(skills.skills, self.pairs):
             if len(p) == 0:
                 raise ValueError(f"APP dataset: specialist {experts[name]!r} gave no pairs (it fell at once)")

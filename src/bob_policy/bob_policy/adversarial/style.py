@@ -26,6 +26,8 @@ class AdversarialConfig:
     dataset: str = "walk_styles"          # the skill set (clips for AMP; whose specialists for APP)
     experts: dict = field(default_factory=dict)   # APP: skill name -> specialist policy
     noise: float = 0.08                   # APP: the specialists' action noise (action units), the learner's
+    record_episodes: int = 64             # APP: episodes recorded per specialist ...
+    record_seconds: float = 4.0           # ... of at most this many simulated s each
     style_weight: float = 0.5             # reward = (1 - w) task + w style
     discriminator: DiscriminatorConfig = field(default_factory=DiscriminatorConfig)
 
@@ -36,6 +38,9 @@ class AdversarialConfig:
         cfg = from_mapping(cls, d, "run.adversarial", discriminator=disc)
         if cfg.kind not in ("amp", "app"):
             raise ValueError(f"run.adversarial.kind: {cfg.kind!r}; expected 'amp' or 'app'")
+        if not (int(cfg.record_episodes) >= 1 and float(cfg.record_seconds) > 0):
+            raise ValueError(f"run.adversarial: record_episodes >= 1 and record_seconds > 0; got "
+                             f"{cfg.record_episodes!r}, {cfg.record_seconds!r}")
         if not 0.0 <= cfg.style_weight <= 1.0:
             raise ValueError(f"run.adversarial.style_weight: {cfg.style_weight}; expected 0..1")
         return cfg
@@ -52,7 +57,8 @@ class StyleReward:
                 raise ValueError("run.adversarial: AMP needs the env's dataset clips (env.dataset_starts)")
             self.dataset = ClipPairs(tracks, env.layout.body_names, seed)
         else:
-            self.dataset = PolicyPairs(cfg.dataset, cfg.experts, cfg.noise, seed, nthread)
+            self.dataset = PolicyPairs(cfg.dataset, cfg.experts, cfg.noise, seed, nthread,
+                                       episodes=int(cfg.record_episodes), seconds=float(cfg.record_seconds))
         probe = self.dataset.sample(2)
         self.disc = Discriminator(probe.shape[1], cfg.discriminator)
         self.trainer = DiscriminatorTrainer(self.disc)

@@ -3,7 +3,7 @@
 # episodes start in the dataset's states, the policy sees Bob's own state and the goal
 # (direction in its heading frame, distance), and acts with absolute PD targets.
 # Reward: lerp(task, style, 0.5), the task DeepMimic's target-location reward.
-#   ./bob train src/bob_policy/config/train/navigate_amp.yaml [--set run.seed=2]
+#   ./bob train src/bob_policy/config/train/navigate_app.yaml [--set run.seed=2]
 # Its AMP twin is navigate_amp.yaml. The specialists act with the learner's noise (0.08 rad).
 name: navigate_app
 env:

@@ -79,7 +79,7 @@ class StrikeConfig:
         return from_mapping(cls, d, "env.strike", curriculum=cur)
 
 
-def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sample points (body index, local position, geom half-thickness there) along each
     limb geom: capsule ends and middle, a box's centre line; enough to find a contact
     within a few cm."""
@@ -108,6 +108,62 @@ def _limb_points(model: mujoco.MjModel, layout, bodies) -> tuple[np.ndarray, np.
                 local.append(p)
                 thick.append(t)
     return np.array(body_idx, dtype=int), np.array(local, dtype=float).reshape(-1, 3), np.array(thick, dtype=float)
+
+
+def point_distances(body_pos, body_quat, point_body, point_local, target):
+    """(N, ..., P) distances of body-fixed points to the target centres (N, 3), the
+    vectors to them, and the points' offsets from their bodies' origins; the body
+    arrays are (N, ..., B, k)."""
+    q = body_quat[..., point_body, :]
+    arm = quat_rotate(q, np.broadcast_to(point_local, q.shape[:-1] + (3,)))
+    target = target.reshape((len(target),) + (1,) * (body_pos.ndim - 2) + (3,))
+    to_target = target - (body_pos[..., point_body, :] + arm)
+    return np.linalg.norm(to_target, axis=-1), to_target, arm
+
+
+class StrikeRule:
+    """The hit rule, in bulk (the strike task's and the walk-and-strike task's): a hit
+    is any point of the limb's bodies whose surface (its geom's half-thickness around
+    the sampled centre line, as the simulator's goal monitor measures: a centre-line
+    point would have to get 3-5 cm deeper into the sphere than the simulator asks)
+    reaches the target sphere while moving toward its centre at `min_speed` or more
+    (the point's own velocity: body velocity plus rotation); a forbidden body touching
+    the target first fails it."""
+
+    def __init__(self, model: mujoco.MjModel, layout, bodies, forbidden, radius: float, min_speed: float):
+        self.point_body, self.point_local, self.point_thick = limb_points(model, layout, bodies)
+        self.forbidden_body, self.forbidden_local, self.forbidden_thick = limb_points(model, layout, forbidden)
+        self.radius, self.min_speed = radius, min_speed
+
+    def surface(self, body_pos, body_quat, body_linvel, body_angvel, target):
+        """(N, ..., P) distance from every limb point's surface to the target centre
+        (N, 3), and the point's speed toward the centre."""
+        dist, to_target, arm = point_distances(body_pos, body_quat, self.point_body, self.point_local, target)
+        vel = body_linvel[..., self.point_body, :] + cross(body_angvel[..., self.point_body, :], arm)
+        return dist - self.point_thick, (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
+
+    def judge(self, body_pos, body_quat, body_linvel, body_angvel, target, can_hit):
+        """Over a control step's S physics steps (body arrays (N, S, B, ...)): per world
+        whether a hit came first (`hit_first`; only where `can_hit`), whether a forbidden
+        body touched first or in the same physics step (`touch_first`), and the limb
+        points' surface distances and speeds (N, S, P). Every physics step is judged:
+        a kicking foot crosses a 20 cm target in one control step."""
+        steps = body_pos.shape[1]
+        touch = np.any(point_distances(body_pos, body_quat, self.forbidden_body, self.forbidden_local, target)[0]
+                       <= self.radius + self.forbidden_thick, axis=-1)                     # (N, S)
+        d, speed = self.surface(body_pos, body_quat, body_linvel, body_angvel, target)      # (N, S, P)
+        strikes = np.any((d <= self.radius) & (speed >= self.min_speed), axis=-1) & can_hit[:, None]
+        first_touch = np.where(touch.any(1), touch.argmax(1), steps)
+        first_hit = np.where(strikes.any(1), strikes.argmax(1), steps)
+        return first_hit < first_touch, (first_touch < steps) & (first_touch <= first_hit), d, speed
+
+
+def target_observation(target: np.ndarray, hit: np.ndarray, root_pos: np.ndarray,
+                       root_quat: np.ndarray) -> np.ndarray:
+    """(N, 4): each target (N, 3) in the pelvis heading frame, origin at the pelvis, and
+    whether it has been hit."""
+    rel = rotate_yaw(-heading(root_quat), target - root_pos)
+    return np.concatenate([rel, hit[:, None].astype(float)], axis=1)
 
 
 def limb_strike_frame(cfg: StrikeConfig, ref, layout) -> int:
@@ -155,8 +211,11 @@ class StrikeTask:
             raise ValueError(f"env.strike.kind: {cfg.kind!r}; expected 'strike' or 'reach'")
         self.cfg, self.rng, self.n, self.ref = cfg, rng, num_envs, ref
         self.min_speed = cfg.min_speed if cfg.kind == "strike" else -np.inf
-        self.point_body, self.point_local, self.point_thick = _limb_points(model, layout, cfg.bodies)
-        self.forbidden_body, self.forbidden_local, self.forbidden_thick = _limb_points(model, layout, cfg.forbidden)
+        self.rule = StrikeRule(model, layout, cfg.bodies, cfg.forbidden, cfg.radius, self.min_speed)
+        r = self.rule        # its sample points, by the names strike_reference reads
+        self.point_body, self.point_local, self.point_thick = r.point_body, r.point_local, r.point_thick
+        self.forbidden_body, self.forbidden_local, self.forbidden_thick = (r.forbidden_body, r.forbidden_local,
+                                                                           r.forbidden_thick)
         self.strike_frame = limb_strike_frame(cfg, ref, layout)
         self.respawn_frames = int(round(cfg.respawn_after_s / ref.dt))
         self.miss_frames = int(round(cfg.miss_after_s / ref.dt))
@@ -280,24 +339,19 @@ class StrikeTask:
         kick, the time between a strike and the next target is all that tells a hit
         (1) from a near miss (the shaping, about 0.9), so a miss must cost there."""
         c = self.cfg
-        steps = body_pos.shape[1]
         gone = frames > self.strike_at + self.respawn_frames
         late = frames > self.strike_at + self.miss_frames
         # All physics steps at once; then which came first per world, a touch or a hit.
-        touch = np.any(self._distances(body_pos, body_quat, self.forbidden_body, self.forbidden_local)[0]
-                       <= c.radius + self.forbidden_thick, axis=-1)                        # (N, S)
-        d, speed = self._points(body_pos, body_quat, body_linvel, body_angvel)             # (N, S, P)
-        strikes = np.any((d <= c.radius) & (speed >= self.min_speed), axis=-1) & ~gone[:, None]
-        first_touch = np.where(touch.any(1), touch.argmax(1), steps)
-        first_hit = np.where(strikes.any(1), strikes.argmax(1), steps)
+        hit_first, touch_first, d, speed = self.rule.judge(body_pos, body_quat, body_linvel, body_angvel,
+                                                           self.target, ~gone)
         open_ = ~self.hit & ~self.failed
         nearest = d.min(axis=(1, 2))                         # over the physics steps: a sweep past counts
         live = open_ & ~gone
         self.closest = np.where(live, np.minimum(self.closest, nearest), self.closest)
         inside = np.where(d <= c.radius, speed, -np.inf).max(axis=(1, 2))
         self.fastest_inside = np.where(live, np.maximum(self.fastest_inside, inside), self.fastest_inside)
-        new_hit = open_ & (first_hit < first_touch)          # a touch in the same physics step fails it
-        self.failed |= ~self.hit & (first_touch < steps) & (first_touch <= first_hit)
+        new_hit = open_ & hit_first                          # a touch in the same physics step fails it
+        self.failed |= ~self.hit & touch_first
         self.hit |= new_hit
         reward = np.where(self.hit, 1.0, np.exp(-c.reward_scale * np.maximum(nearest - c.radius, 0.0) ** 2))
         reward = np.where((late | self.failed) & ~self.hit, 0.0, reward)
@@ -320,26 +374,9 @@ class StrikeTask:
         return out
 
     def _distances(self, body_pos, body_quat, point_body, point_local, target=None):
-        """(N, ..., P) distances of body-fixed points to the target centres (N, 3; default:
-        the worlds' targets), the vectors to them, and the points' offsets from their
-        bodies' origins; the body arrays are (N, ..., B, k)."""
-        q = body_quat[..., point_body, :]
-        arm = quat_rotate(q, np.broadcast_to(point_local, q.shape[:-1] + (3,)))
-        target = self.target if target is None else target
-        target = target.reshape((len(target),) + (1,) * (body_pos.ndim - 2) + (3,))
-        to_target = target - (body_pos[..., point_body, :] + arm)
-        return np.linalg.norm(to_target, axis=-1), to_target, arm
-
-    def _points(self, body_pos, body_quat, body_linvel, body_angvel):
-        """(N, ..., P) distance from every limb point's surface (its geom's half-thickness
-        around the sampled centre line) to the target centre, and the point's speed
-        toward the centre. The surface, as the simulator's goal monitor measures: a
-        centre-line point would have to get 3-5 cm deeper into the sphere than the
-        simulator asks of a foot or shin."""
-        dist, to_target, arm = self._distances(body_pos, body_quat, self.point_body, self.point_local)
-        vel = body_linvel[..., self.point_body, :] + cross(body_angvel[..., self.point_body, :], arm)
-        return dist - self.point_thick, (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
+        """point_distances to the worlds' targets (or to `target`)."""
+        return point_distances(body_pos, body_quat, point_body, point_local,
+                               self.target if target is None else target)
 
     def observe(self, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
-        rel = rotate_yaw(-heading(root_quat), self.target - root_pos)
-        return np.concatenate([rel, self.hit[:, None].astype(float)], axis=1)
+        return target_observation(self.target, self.hit, root_pos, root_quat)

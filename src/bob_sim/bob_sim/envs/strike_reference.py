@@ -81,7 +81,7 @@ def _judge(task: StrikeTask, part: slice, pos: np.ndarray, quat: np.ndarray, dt:
     points = np.broadcast_to(pos[:, task.point_body], dist.shape + (3,)) + arm
     vel = np.gradient(points, dt, axis=1)
     speed = (vel * to_target).sum(-1) / np.maximum(dist, 1e-6)
-    inside = dist - task.point_thick <= task.cfg.radius          # the limb's surface, as StrikeTask._points
+    inside = dist - task.point_thick <= task.cfg.radius          # the limb's surface, as the hit rule judges it
     strikes = np.any(inside & (speed >= task.min_speed), axis=-1)
     never = touch.shape[1]
     first_touch = np.where(touch.any(1), touch.argmax(1), never)

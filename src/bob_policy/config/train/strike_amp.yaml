@@ -1,0 +1,62 @@
+# Walk to a target within 15 m and strike it with the right hand (issue 19), with an
+# adversarial motion prior (AMP: D(s, s') against the clips of skill set strike: walking,
+# turning both ways, standing, the punch). No reference to follow: episodes start in the
+# dataset's states, the policy sees Bob's own state and the target (in its heading frame,
+# 3, and the hit flag, 1), and acts with absolute PD targets.
+# Reward: lerp(task, style, 0.5), the task DeepMimic's strike reward (envs/tasks/walk_strike.py).
+#   ./bob train src/bob_policy/config/train/strike_amp.yaml [--set run.seed=2] [--init POLICY]
+# Warm start (the issue allows one) is left to the command line: --init a navigation
+# policy (e.g. runs/train/navigate_amp_s1/latest, or the shipped navigate_amp once it
+# ships). Its observations are a prefix of these, but its 3 goal inputs (direction x, y,
+# distance) land on this task's target x, y, z: it starts out walking on a misread goal
+# and has to relearn those 3 columns (the hit flag starts at zero weight).
+# Its APP twin is strike_app.yaml: the same everything but the discriminator's input.
+name: strike_amp
+env:
+  dataset_starts: strike
+  action_mode: absolute
+  action_scale: 1.0         # rad per unit action: PD targets around the stand pose (all joints 0)
+  reward: {weights: {}}     # nothing to imitate: the style reward comes from the discriminator
+  fall_bodies: all_but_feet
+  num_envs: 128
+  episode_start_s: 10.0     # no curriculum: walking up to 15 m to a target needs whole episodes
+  episode_end_s: 20.0
+  episode_anneal_samples: 5.0e6
+  tasks:
+    - kind: walk_strike
+      distance: [1.0, 15.0]     # the issue: targets 1-15 m from Bob, any bearing
+      height: [1.2, 1.4]
+      radius: 0.2
+      bodies: [right_hand, right_forearm]
+      min_speed: 1.5            # the hit rule's speed toward the centre (m/s)
+      near_distance: 1.4        # DeepMimic's: r_near within, r_far beyond
+      speed: 1.0                # v* of r_far: DeepMimic's, the walk's own pace, no need to jog
+      far_weight: 0.3
+      near_weight: 0.3          # a hit pays 1
+      respawn_s: [1.0, 2.0]     # a hit target pays 1 for 1-2 s more, then the next
+      time_limit_speed: 0.7     # a target unhit after distance / 0.7 m/s + 5 s is missed
+      time_limit_s: 5.0
+      weight: 1.0               # the env's reward is the task's; the trainer blends in the style
+ppo:
+  steps_per_env: 32
+  epochs: 5
+  num_minibatches: 2
+  gamma: 0.99               # DeepMimic's for tasks
+  lam: 0.95
+  learning_rate: 3.0e-4
+  desired_kl: 0.01
+  actor_hidden: [512, 256]
+  critic_hidden: [512, 256]
+  init_std: 0.08            # rad: about the imitation policies' exploration at scale 0.2 x 0.4
+  backward_precision: auto
+run:
+  max_samples: 60.0e6       # the issue's budget per run
+  max_wall_s: 259200
+  seed: 1
+  checkpoint_every: 10
+  adversarial:
+    kind: amp
+    dataset: strike
+    style_weight: 0.5
+    discriminator: {hidden: [1024, 512], learning_rate: 1.0e-4, gradient_penalty: 10.0, updates_per_iteration: 2,
+                    minibatch: 512}
