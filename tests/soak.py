@@ -9,18 +9,21 @@ Checks (each a number in the result, and `problems` lists what failed):
     from the end of the warm-up (the first quarter of the run) to the end stays
     within `--rss-bound` MiB;
   - no lost step: the simulator took `seconds` of steps and the policy node answered
-    each (their own counts); in the bag, every episode's states go up one step at a
-    time and every state but the last has a command for its step;
+    each (their own counts); the bag holds a state for every one of them (as many
+    distinct states as steps taken, plus each episode's step 0), every episode's
+    states go up one step at a time, every state but the last has a command for its
+    step, and the recorder says it missed none;
   - the bag replays whole: closed, every message reads back, as many as its
     metadata says, and eval-bag reports the run's steps.
 Run from the repository root inside Bob's environment (`source tools/env.sh`, a ROS
 domain of its own: ROS_DOMAIN_ID).
 
-The recorder is not in the lock-step loop (the simulator waits for the controller
-and the script node, not for it): where it falls further behind than its
-subscriptions' depth (1000 messages a topic), the bag loses messages while the run
-loses none. The 10-minute soak on a 2-core machine beside two trainings (load 8)
-showed it: the run took all 18,000 steps, the bag kept 12,020 of its states.
+The recorder is in the lock-step loop (it answers each state with a StepDone, as the
+script node does). Before it was, it fell behind where it was slower than the
+simulator, and past its queues' depth (1000 messages a topic) the bag lost messages
+while the run lost none: the 10-minute soak on a 2-core machine beside two trainings
+(load 8) took all 18,000 steps and kept 12,020 of its states. `--record-queue`
+makes the queues shorter, so a short run shows such a loss (tests/test_soak.py).
 """
 from __future__ import annotations
 
@@ -65,7 +68,7 @@ def _rss_mib(pid: int) -> float | None:
 
 
 def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_per_s: float = 60.0,
-             goals_per_s: float = 10.0) -> dict:
+             goals_per_s: float = 10.0, record_queue: int = 1000) -> dict:
     from bob_sim.bag import bag_summary, read_bag
     from bob_sim.evaluate import evaluate_bag
     from bob_sim.runner import run_app
@@ -78,7 +81,8 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
     status: dict = {}
     started = time.monotonic()
     app = threading.Thread(target=lambda: status.update(code=run_app(
-        "strike", {"duration": str(seconds), "record": str(bag), "script": str(script)}, log=log)))
+        "strike", {"duration": str(seconds), "record": str(bag), "script": str(script),
+                   "record_queue": str(record_queue)}, log=log)))
     app.start()
     samples: dict[str, list[tuple[float, float]]] = {}
     pids: dict[str, int] = {}
@@ -119,9 +123,12 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
             problems.append(f"{name}: too few memory samples after the warm-up")
             continue
         growth = warm[-1] - warm[0]
+        peak_at, peak = max(series, key=lambda tr: tr[1])
         memory[name] = {"start_mib": round(series[0][1], 1), "after_warmup_mib": round(warm[0], 1),
-                        "end_mib": round(warm[-1], 1), "max_mib": round(max(r for _, r in series), 1),
-                        "growth_mib": round(growth, 1), "samples": len(warm)}
+                        "end_mib": round(warm[-1], 1), "max_mib": round(peak, 1), "max_at_s": round(peak_at, 1),
+                        "growth_mib": round(growth, 1), "samples": len(warm),
+                        # (wall s from the start, MiB), 40 points at most: where a growth came from
+                        "series": [(round(t, 1), round(r, 1)) for t, r in series[::max(1, len(series) // 40)]]}
         if growth > rss_bound_mib:
             problems.append(f"{name} grew {growth:.1f} MiB after the warm-up (bound {rss_bound_mib:g})")
 
@@ -152,19 +159,32 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
     unanswered = sorted({s for _, s in states[:-1]} - commanded) if len(episodes) == 1 else []
     if unanswered:
         problems.append(f"states without a command: steps {unanswered[:10]}")
-    # The run itself, from the nodes' own words: every step taken and answered, whatever
-    # the recorder kept (it is outside the lock-step loop: where it falls more than its
-    # queues' depth behind, the bag loses messages, not the run).
+    # The run itself, from the nodes' own words: every step taken and answered, and the
+    # recorder's count of the states that never reached it.
     text = log_path.read_text()
     taken = re.search(r"reached duration \S+ s after (\d+) steps", text)
     answered = re.search(r"\[bob_policy\] (\d+) commands", text)
     run_steps = int(taken.group(1)) if taken else None
     if run_steps != round(seconds * 30):
         problems.append(f"the simulator took {run_steps} steps, not {round(seconds * 30)}")
+    # Every step the simulator took has its state in the bag: steps 0..n of each episode.
+    distinct = sum(len(e) for e in episodes)
+    if run_steps is not None and distinct != run_steps + len(episodes):
+        problems.append(f"the bag holds {distinct} distinct states for {run_steps} steps in {len(episodes)} "
+                        f"episode(s) ({run_steps + len(episodes) - distinct} missing)")
+    said = re.search(r"bag closed: \d+ messages on \d+ topics; (\d+) states missed", text)
+    recorder_missed = int(said.group(1)) if said else None
+    if recorder_missed != 0:
+        problems.append(f"the recorder says it missed {recorder_missed} states")
     if answered is None or int(answered.group(1)) < round(seconds * 30):
         problems.append(f"the policy node answered {answered and answered.group(1)} states")
     # The policy node's view: no episode restarted mid-run (a state answered twice looked
     # like a step back), and few states answered without the task they name (TaskSync).
+    # Every node of the app in the loop from the first step (a script node still starting when
+    # the simulator's wait ran out, under load 15, sent its first 20 s of the flood at once).
+    partial = re.search(r"starting with \d+ of \d+ /bob/state subscribers \(missing: [^)]*\)", text)
+    if partial:
+        problems.append(f"the simulator started without all its nodes: {partial.group(0)}")
     restarts = re.findall(r"episode \d+ from step [1-9]\d*", text)
     if restarts:
         problems.append(f"the policy node restarted an episode mid-run: {restarts[:3]}")
@@ -175,11 +195,14 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
     counts = {t: n for t, (_type, n) in summary.topics.items()}
     result = {
         "simulated_s": seconds, "wall_s": round(wall, 1), "run_wall_s": round(run_end - ready, 1),
+        "run_from_to_s": [round(ready, 1), round(run_end, 1)],          # wall s from the start (memory's times)
         "lockstep_x_realtime": round(seconds / max(run_end - ready, 1e-9), 2),
         "flood": {"selections_per_s": selections_per_s, "goals_per_s": goals_per_s,
                   "selections_recorded": counts.get("/skill_select", 0), "goals_recorded": counts.get("/task_goal", 0)},
         "memory": memory, "bag": {"messages": summary.message_count, "read_back": read, "closed": summary.closed,
-                                  "states": counts.get("/bob/state", 0), "commands": counts.get("/bob/command", 0)},
+                                  "states": counts.get("/bob/state", 0), "distinct_states": distinct,
+                                  "commands": counts.get("/bob/command", 0), "recorder_missed": recorder_missed,
+                                  "record_queue": record_queue},
         "run": {"steps_taken": run_steps, "commands_sent": int(answered.group(1)) if answered else None},
         "steps": steps, "episodes": len(episodes), "policy_late_answers": late,
         # How far the recorder ran behind: from the simulator's end to the recorder's.
@@ -198,8 +221,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rss-bound", type=float, default=30.0, help="MiB a node may grow after the warm-up")
     parser.add_argument("--selections-per-s", type=float, default=60.0)
     parser.add_argument("--goals-per-s", type=float, default=10.0)
+    parser.add_argument("--record-queue", type=int, default=1000, help="the recorder's queue per topic (messages)")
     args = parser.parse_args(argv)
-    result = run_soak(args.seconds, args.out, args.rss_bound, args.selections_per_s, args.goals_per_s)
+    result = run_soak(args.seconds, args.out, args.rss_bound, args.selections_per_s, args.goals_per_s,
+                      args.record_queue)
     print(json.dumps(result, indent=2))
     return 1 if result["problems"] else 0
 

@@ -5,6 +5,7 @@ the policy node resyncs when the simulation node restarts under it.
 The policy set here has clip-tracking stand-ins only (its walk names a policy that does
 not exist), so the test does not depend on which policies are trained. With the root
 carried on the reference, a stand-in hits a target put on its reference's limb path."""
+import functools
 import math
 import threading
 
@@ -34,6 +35,8 @@ POLICY_SET = {
         {"name": "spinkick", "use": ["clip_tracking:deepmimic/spinkick"], "strike": "right_foot"},
         {"name": "step", "use": ["clip_tracking:deepmimic/walk"], "strike": "left_foot"},
     ]}
+
+WALK_CLIP = "deepmimic/walk"         # the walk stand-in's reference (the test places a target on it)
 
 SCRIPT = {"actions": [
     {"at": 1.0, "select": "spinkick"},
@@ -80,6 +83,15 @@ class Watch:
         assert self.ros.spin_until(condition, timeout), f"timed out waiting for {what}"
 
 
+@functools.cache
+def reference_track(clip: str):
+    """A clip's reference track and Bob's layout. Built before the run for the walk: building
+    it (about a wall second on a loaded machine) while lock-step ran on cost the live part
+    that much simulated time, in a run of fixed length."""
+    model, layout = load_bob()[:2]
+    return ReferenceTrack.build(load_clip(resolve_clip(clip), layout), model, layout, 1 / 30), layout
+
+
 @pytest.fixture(scope="module")
 def policy_set(tmp_path_factory):
     path = tmp_path_factory.mktemp("strike_app") / "stand_ins.yaml"
@@ -95,6 +107,7 @@ def run(policy_set, tmp_path_factory):
     script = root / "script.yaml"
     script.write_text(yaml.safe_dump(SCRIPT))
     bag = root / "bag"
+    reference_track(WALK_CLIP)
     ros = TestNode()
     watch = Watch(ros)
     status = {}
@@ -129,9 +142,8 @@ def drive(w: Watch) -> None:
     # A goal alone selects the skill for its limb: a left-foot target on the walk's foot path,
     # two seconds ahead (the `step` skill runs the same clip, so the path goes on unchanged).
     ref = w.references[-1]
-    assert ref.skill == "walk"
-    model, layout = load_bob()[:2]
-    track = ReferenceTrack.build(load_clip(resolve_clip(ref.clip), layout), model, layout, 1 / 30)
+    assert ref.skill == "walk" and ref.clip == WALK_CLIP
+    track, layout = reference_track(ref.clip)
     placement = Placement(ref.clip_time, stamp_to_sec(ref.header.stamp), ref.yaw,
                           np.array([ref.offset.x, ref.offset.y, ref.offset.z]))
     _, position = next_strike(track, placement, layout.body_names.index("left_foot"), w.now(), lead=2.0)
@@ -144,6 +156,7 @@ def drive(w: Watch) -> None:
     w.wait(lambda: w.skill() == "spinkick", what="spinkick by one-hot")
     w.select(index=0)
     w.wait(lambda: w.skill() == "walk", what="walk by index")
+    print(f"\nthe live part ended at {w.now():.2f} s of the {DURATION:g} s run")
 
 
 def test_the_bag_holds_the_run_and_its_skill_references(run):

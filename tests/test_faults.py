@@ -9,6 +9,9 @@ signals sent as a user or a process manager would, the bag read back.
    a little past a range are clipped and counted.
 5. A run with resets: `duration` counts the whole run, eval-bag reports each episode.
 6. SIGINT to a busy real-time simulator: no callback publishes into a dead context.
+7. A recorder that falls behind where nothing waits for it (real time): the states
+   its queues dropped are counted and said, not hidden. (In lock-step it answers each
+   state, so it never falls behind: tests/test_soak.py.)
 """
 from __future__ import annotations
 
@@ -22,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bob_interfaces.msg import JointCommand, TaskEvent
+from bob_interfaces.msg import BobState, JointCommand, TaskEvent
 from bob_interfaces.srv import ResetSim
 from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
@@ -174,11 +177,14 @@ def test_default_resets_keep_bob_on_his_feet_and_the_run_is_reported_per_episode
     app.start()
     replies = []
     try:
+        # The service found once the run is up, not at the first reset: discovery took wall
+        # seconds on a loaded machine while lock-step ran on, through a run of fixed length.
+        seen.wait(lambda: seen.states, what="the first state")
+        assert reset.wait_for_service(timeout_sec=30)
         for after in (2.0, 1.5):
             episode = replies[-1].episode if replies else None
             seen.wait(lambda: seen.states and (episode is None or seen.states[-1].episode == episode)
                       and seen.time() >= after, what=f"{after} s into the episode")
-            assert reset.wait_for_service(timeout_sec=10)
             future = reset.call_async(ResetSim.Request(mode="default"))
             seen.wait(future.done, what="the reset's answer")
             assert future.result().success, future.result().message
@@ -274,6 +280,34 @@ def test_sigint_to_a_busy_realtime_simulator_never_races_its_timer(ros, start_no
         for bad in ("Traceback", "context is invalid", "Exception in"):
             assert bad not in out, out[-2000:]
         assert "SIGINT: stopping after" in out
+
+
+# -- 7. a recorder behind ------------------------------------------------------------------------
+def test_a_recorder_behind_in_real_time_counts_and_says_the_states_it_missed(ros, start_node, tmp_path):
+    """A burst of 600 states (episode 1, steps 0..599) far faster than the recorder writes,
+    into queues of 5: it misses some, and says how many, matching the gaps in its bag."""
+    bag = tmp_path / "bag"
+    rec = start_node("bob_sim", "recorder_node", "bob_recorder", output=str(bag), topics=[topics.STATE.name],
+                     queue_depth=5)
+    pub = ros.node.create_publisher(BobState, topics.STATE.name, topics.qos(topics.STATE))
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0), "the recorder never subscribed"
+    ros.spin_until(lambda: False, timeout=0.5)          # discovery settles
+    state = BobState(episode=1, joint_positions=[0.1] * 28, joint_velocities=[0.1] * 28,
+                     body_positions=[0.0] * 60, body_orientations=[0.0] * 80)
+    for step in range(600):
+        state.step = step
+        pub.publish(state)
+    ros.spin_until(lambda: False, timeout=2.0)
+    rec.proc.send_signal(signal.SIGINT)
+    assert rec.proc.wait(20) == 0, rec.output()
+    steps = [m.step for _, _, _, m in read_bag(bag)]
+    in_bag_gaps = sum(b - a - 1 for a, b in zip(steps, steps[1:]))
+    out = rec.output()
+    said = re.search(r"bag closed: (\d+) messages on 1 topics; (\d+) states missed", out)
+    assert said, out[-2000:]
+    assert steps == sorted(steps) and int(said.group(1)) == len(steps) < 600, out[-2000:]
+    assert int(said.group(2)) == in_bag_gaps > 0, f"{len(steps)} states in the bag: {steps[:20]} ..."
+    assert "states never reached the recorder" in out
 
 
 def test_the_run_clock_lays_episodes_end_to_end_and_places_each_message_in_its_own():

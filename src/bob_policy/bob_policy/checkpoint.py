@@ -9,6 +9,9 @@ A checkpoint folder holds
                        iteration, the last 200), kept out of policy.json so that
                        what an app loads stays small; read back on resuming
   optimizer.safetensors  Adam's moments, to resume training (not needed to run it)
+A run folder may also keep snapshots, copies of its checkpoint for learning curves
+(`keep_snapshot`, `run.snapshot_every_samples`): OUT/snapshots/samples_NNNNNNNNN/
+with policy.json, policy.safetensors and any discriminator, no optimizer.
 Loading checks the metadata against what the caller expects (observation size,
 Bob's joints) and refuses a mismatch with a clear error.
 """
@@ -16,6 +19,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import shutil
 import subprocess
 import tempfile
 from pathlib import Path
@@ -29,6 +34,10 @@ FORMAT_VERSION = 1
 WEIGHTS, META, OPTIMIZER = "policy.safetensors", "policy.json", "optimizer.safetensors"
 HISTORY = "history.json"
 DISCRIMINATOR = "discriminator.safetensors"   # an adversarial prior's (bob_policy.adversarial)
+
+
+SNAPSHOTS = "snapshots"
+SNAPSHOT = re.compile(r"samples_(\d{9,})")
 
 
 class CheckpointError(ValueError):
@@ -215,3 +224,42 @@ def warm_start(model: torch.nn.Module, folder: Path, num_obs: int, joint_names: 
             raise CheckpointError(f"{folder}: {key} is {tuple(src.shape)}, this network needs {tuple(value.shape)}")
     model.load_state_dict(own, strict=True)
     return src_obs
+
+
+def snapshots(run: Path) -> dict[int, Path]:
+    """A run folder's complete snapshots by samples (a snapshot's policy.json is copied last)."""
+    root = Path(run) / SNAPSHOTS
+    found = {}
+    for p in sorted(root.iterdir()) if root.is_dir() else []:
+        m = SNAPSHOT.fullmatch(p.name)
+        if m and (p / META).exists():
+            found[int(m.group(1))] = p
+    return found
+
+
+def keep_snapshot(run: Path, samples: int, every: float) -> Optional[Path]:
+    """After a checkpoint save: copy OUT/latest to OUT/snapshots/samples_NNNNNNNNN/ (policy.json,
+    policy.safetensors and a discriminator; not the optimizer) where it is the first saved at or
+    past a multiple of `every` samples that has no snapshot yet; `every` <= 0: never. Written
+    to a temporary folder, then renamed: a snapshot folder is whole or absent. Returns it or None."""
+    if not every or every <= 0 or samples < every:
+        return None
+    taken = snapshots(run)
+    if taken and int(samples // every) <= int(max(taken) // every):
+        return None
+    latest, root = Path(run) / "latest", Path(run) / SNAPSHOTS
+    root.mkdir(parents=True, exist_ok=True)
+    target = root / f"samples_{int(samples):09d}"
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=f".{target.name}."))
+    try:
+        for name in (WEIGHTS, DISCRIMINATOR, META):        # policy.json last
+            if (latest / name).exists():
+                shutil.copy2(latest / name, tmp / name)
+        os.chmod(tmp, 0o755)
+        if target.exists():                                # a half-kept one of an interrupted run
+            shutil.rmtree(target)
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+    return target

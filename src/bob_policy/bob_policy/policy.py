@@ -58,6 +58,8 @@ def policy_env_config(meta: dict, keep_transitions: bool = False, **overrides):
     curriculum: a policy is judged on the stated targets), with `overrides`."""
     from bob_sim.envs.imitation import ImitationConfig
     drop = ("reward",) if keep_transitions else ("reward", "transitions")
+    if meta["config"]["env"].get("dataset_starts"):
+        drop = tuple(k for k in drop if k != "reward")   # a prior's reward is its task's alone: weights {}
     env = {k: v for k, v in meta["config"]["env"].items() if k not in drop}
     if env.get("strike"):
         env["strike"] = {k: v for k, v in env["strike"].items() if k != "curriculum"}

@@ -17,6 +17,13 @@ simulator in lock-step as well as in real time. The controller comes from the
   name, index or one-hot, switched as training switches; the same skill manager,
   references, events and rejections as `skills`. A policy whose skill set is not the
   app's is refused at start-up with the reason.
+- `navigate`: a prior policy (AMP or APP, `policy`: a checkpoint folder or a shipped
+  navigate policy's name) that walks Bob to the NAVIGATE goal the simulator watches
+  (BobState.goal_id), where the simulator placed it (its GOAL_SET event), with the
+  training env's own observation and absolute PD targets (bob_policy.navigate); a
+  folder that is not a complete navigate policy is refused at start-up with the
+  reason. Bob starts on the clip of its dataset's skill `initial_skill` (default
+  stand), and after `recover_after_fall` s fallen he is put back on his feet there.
 With `stats_file` set, the node writes its latency statistics there as JSON when
 it exits (what `./bob bench app` reads).
 """
@@ -165,6 +172,7 @@ class PolicyNode(Node):
         kind = self.get_parameter("controller").value
         self.dt = 1.0 / float(self.get_parameter("control_rate").value)
         self.manager = None
+        self.navigator = None
         self.pub = self.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
         self.pub_events = self.create_publisher(TaskEvent, topics.EVENTS.name, topics.qos(topics.EVENTS))
         if kind == "clip_tracking":
@@ -181,8 +189,11 @@ class PolicyNode(Node):
             self._start_skills()
         elif kind == "styles":
             self._start_styles()
+        elif kind == "navigate":
+            self._start_navigate()
         else:
-            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy, skills, styles")
+            raise ValueError(f"unknown controller {kind!r}; available: clip_tracking, policy, skills, styles, "
+                             "navigate")
         self.create_subscription(BobState, topics.STATE.name, self.on_state, topics.qos(topics.STATE))
         self.latencies: list[float] = []
         self.cpu_times: list[float] = []
@@ -289,6 +300,57 @@ class PolicyNode(Node):
         msg.header.frame_id = "world"
         self.pub_reference.publish(msg)
 
+    # -- navigate --------------------------------------------------------------------------
+    def _start_navigate(self) -> None:
+        from .navigate import FallRecovery, GoalInView, NavigateController, check_navigate_policy, resolve_navigate
+
+        p = lambda name: self.get_parameter(name).value  # noqa: E731
+        policy = check_navigate_policy(resolve_navigate(p("policy")))
+        self.controller = self.navigator = NavigateController(policy)
+        self._goals = GoalInView()
+        self._recovery = FallRecovery(float(p("recover_after_fall")))
+        self._start_name = policy.start_clip(p("initial_skill"))
+        self._start_clip = load_clip(resolve_clip(self._start_name))
+        self.pub_reference = self.create_publisher(ReferenceMotion, topics.REFERENCE.name,
+                                                   topics.qos(topics.REFERENCE))
+        self.create_subscription(TaskEvent, topics.EVENTS.name, self.on_navigate_event, topics.qos(topics.EVENTS))
+
+    def on_navigate_event(self, msg: TaskEvent) -> None:
+        """The simulator set a goal: where it placed it (a navigate goal), and that it is known."""
+        if msg.type == TaskEvent.GOAL_SET and msg.source != SOURCE:
+            if msg.detail == "navigate":
+                self._goals.place(msg.goal_id, (msg.position.x, msg.position.y))
+            self._task.seen.add(msg.goal_id)
+            self._answer_held()
+
+    def _navigate(self, msg: BobState) -> Optional[np.ndarray]:
+        """The PD targets for a state of the navigate app; None: not answered now (the goal
+        it names is on its way, or Bob is being put back on his feet)."""
+        why = self._task.wait_for(msg.goal_id, None)
+        if why == "late":
+            self.get_logger().warning(f"step {msg.step}: {TaskSync.LATE}")
+        elif why:
+            self._task.held = msg
+            return None
+        self._task.held = None
+        o = observation(msg)
+        if self._recovery.due(msg.episode, msg.step, o.time, msg.fallen):
+            self._respawn(msg, o)
+            return None         # the simulator sends the state Bob is put in: that one is answered
+        goal = self._goals.goal(msg.episode, msg.goal_id, o.root_pos)
+        return self.navigator.act(o, goal)
+
+    def _respawn(self, msg: BobState, o) -> None:
+        from .navigate import respawn_placement
+
+        p = respawn_placement(self._start_clip, o.root_pos, o.root_quat, o.time)
+        ref = ReferenceMotion(episode=msg.episode, step=msg.step, skill="navigate", controller=self.navigator.name,
+                              stand_in=False, hold_root=False, respawn=True, clip=self._start_name,
+                              clip_time=p.clip_time, yaw=p.yaw, offset=vector(p.offset))
+        ref.header = msg.header
+        self.pub_reference.publish(ref)
+        self.get_logger().info(f"t={o.time:.2f} s: Bob fell; back on his feet on {self._start_name}")
+
     # -- every state -----------------------------------------------------------------------
     def on_state(self, msg: BobState) -> None:
         start, cpu = time.perf_counter(), time.thread_time()
@@ -327,6 +389,10 @@ class PolicyNode(Node):
                     return
                 targets = result.targets
                 after_reference = result.reference is not None
+            elif self.navigator is not None:
+                targets = self._navigate(msg)
+                if targets is None:
+                    return
             else:
                 targets = self.controller.act(observation(msg))
         except ValueError as exc:       # e.g. NaN in the state: say so, send nothing

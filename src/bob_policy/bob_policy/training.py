@@ -13,6 +13,8 @@ checkout has.
 random ones: a strike policy from the imitation policy of its clip, whose
 observations are a prefix of its own (training a strike from scratch lets the
 policy trade tracking for the task early and never recover it).
+A config with `run.prior_distill` is not PPO: it distils the specialists into an
+adversarial prior's form, the prior's warm start (bob_policy.prior_distill).
 """
 from __future__ import annotations
 
@@ -36,6 +38,7 @@ from .checkpoint import (DISCRIMINATOR, OPTIMIZER, CheckpointError, check_compat
 from .adversarial.style import AdversarialConfig, StyleReward
 from .distill import DistillConfig, Distiller
 from .handover import record_handover_states
+from .prior_distill import KIND as PRIOR_DISTILL, PriorDistillConfig, PriorDistillRun
 from .ppo.algorithm import PPO, PPOConfig
 from .ppo.clock import PhaseClock
 from .ppo.networks import ActorCritic
@@ -54,19 +57,25 @@ class RunConfig:
     # took 10 % from the physics in the loop (./bob bench train, docs/benchmarks.md).
     act_threads: int = 1
     physics_threads: int = 0         # 0: one per core; 1 each when two runs share the machine
+    snapshot_every_samples: float = 0.0   # a copy of the checkpoint this often (0: never; checkpoint.keep_snapshot)
 
     # A multi-skill run may begin by distilling its skills' specialists (bob_policy.distill).
     distill: Optional[DistillConfig] = None
     # An adversarial prior (AMP or APP): a discriminator's style reward (bob_policy.adversarial).
     adversarial: Optional[AdversarialConfig] = None
+    # Not PPO: the specialists distilled into a prior policy's form, its warm start (bob_policy.prior_distill).
+    prior_distill: Optional[PriorDistillConfig] = None
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunConfig":
         d = dict(d)
         distill = d.pop("distill", None)
         adversarial = d.pop("adversarial", None)
+        prior_distill = d.pop("prior_distill", None)
         return from_mapping(cls, d, "run", distill=DistillConfig.from_dict(distill) if distill is not None else None,
-                            adversarial=AdversarialConfig.from_dict(adversarial) if adversarial is not None else None)
+                            adversarial=AdversarialConfig.from_dict(adversarial) if adversarial is not None else None,
+                            prior_distill=(PriorDistillConfig.from_dict(prior_distill) if prior_distill is not None
+                                           else None))
 
 
 @dataclass
@@ -112,11 +121,12 @@ def policy_metadata(cfg: TrainConfig, env: ImitationEnv) -> dict:
         "kind": "ppo_imitation",
         "name": cfg.name,
         "observation": {"size": env.num_obs, "builder": "bob_sim.envs.observations.ObservationBuilder"},
-        "action": {"joint_names": list(env.layout.joint_names), "mode": "residual",
+        "action": {"joint_names": list(env.layout.joint_names), "mode": cfg.env.action_mode,
                    "action_scale": cfg.env.action_scale},
         "clip": {"name": env.clip.name, "sha256": env.clip.provenance.get("sha256", ""),
                  "source": env.clip.provenance.get("source", ""), "fps": env.clip.fps, "loop": env.clip.loop},
-        "task": cfg.env.strike.kind if cfg.env.strike else "imitation",
+        # The env's tasks by kind ("+"-joined if several), or "imitation" where there is none.
+        "task": "+".join(kind for kind, _ in cfg.env.task_entries()) or "imitation",
         "target": asdict(cfg.env.strike) if cfg.env.strike else None,
         "skill_set": ({"name": env.reference.skill_set.name, "skills": list(env.reference.skill_set.skills),
                        "clips": list(env.reference.skill_set.clips), "one_hot_offset": env.obs_builder.size}
@@ -163,6 +173,8 @@ class Trainer:
 
     def _resume(self, folder: Path) -> None:
         meta = read_meta(folder)
+        if meta.get("kind") == PRIOR_DISTILL:
+            raise CheckpointError(f"{folder}: a prior distillation's student, a warm start: pass it as --init")
         trained_on = meta.get("config", {}).get("env", {}).get("clip")
         if trained_on != self.cfg.env.clip:
             raise CheckpointError(f"{folder}: trained on clip {trained_on!r}, this config is for {self.cfg.env.clip!r}")
@@ -201,7 +213,10 @@ class Trainer:
                                    "discriminator": DISCRIMINATOR}
             (self.out / "latest").mkdir(parents=True, exist_ok=True)
             save_module(self.out / "latest", DISCRIMINATOR, self.style.disc)
-        return save_checkpoint(self.out / "latest", self.model, meta, self.ppo.optimizer)
+        path = save_checkpoint(self.out / "latest", self.model, meta, self.ppo.optimizer)
+        from .checkpoint import keep_snapshot     # OUT/snapshots/samples_N: learning curves (bench priors)
+        keep_snapshot(self.out, self.samples, self.cfg.run.snapshot_every_samples)
+        return path
 
     def _level(self) -> Optional[float]:
         """The strike curriculum's level (None: no curriculum)."""
@@ -289,7 +304,7 @@ class Trainer:
                    "falls": falls, "tracking_error_cm": round(float(np.mean(track)) * 100, 2),
                    "max_episode_s": round(env.max_episode_steps() * env.world.control_dt, 2),
                    "nan_resets": env.nan_resets,
-                   "hit_rate": round(hits / (hits + misses), 3) if env.strike is not None and hits + misses else None,
+                   "hit_rate": round(hits / (hits + misses), 3) if hits + misses else None,
                    "curriculum_level": self._level(),
                    "collect_s": round(collect, 2), "distilling": distilling,
                    **{k: round(v, 4) for k, v in stats.items()}}
@@ -367,8 +382,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     signal.signal(signal.SIGTERM, _interrupt)     # a session or job manager stopping us: save, then exit
     try:
         resume = args.resume_from or args.resume
-        trainer = Trainer(cfg, out, resume=resume, init=None if resume else args.init)
-    except CheckpointError as exc:
+        runner = PriorDistillRun if cfg.run.prior_distill is not None else Trainer
+        trainer = runner(cfg, out, resume=resume, init=None if resume else args.init)
+    except ValueError as exc:         # a CheckpointError, or a config its parts refuse
         print(f"bob train: {exc}", file=sys.stderr)
         return 2
     try:

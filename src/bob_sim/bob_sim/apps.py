@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+from .navigation import NavigateRules
+
 TRUE = ("1", "true", "yes", "on")
 
 
@@ -52,6 +54,13 @@ class App:
         sim = next((n for n in nodes if n.executable == "sim_node"), None)
         if sim is not None:
             sim.parameters["wait_for"] = ",".join(n.name for n in nodes if n.executable in LISTENERS)
+            recorder = next((n for n in nodes if n.executable == "recorder_node"), None)
+            if recorder is not None and sim.parameters.get("mode") == "lockstep":
+                # Lock-step waits for the recorder's StepDone too, so the bag takes in every step (outside
+                # the loop, a recorder slower than a long run fell behind until its queues dropped states).
+                recorder.parameters["step_done"] = True
+                waits = [n for n in str(sim.parameters.get("wait_for_done", "")).split(",") if n]
+                sim.parameters["wait_for_done"] = ",".join(waits + [recorder.name])
         return nodes
 
 
@@ -62,6 +71,8 @@ COMMON = (
     AppArg("record", "", "bag folder to record the app's topics into; empty: no recording"),
     AppArg("storage", "sqlite3", "the bag's storage: sqlite3 (survives a killed run) or mcap (what Foxglove "
                                  "opens and Jazzy's and Kilted's `ros2 bag` write by default)"),
+    AppArg("record_queue", "1000", "messages the recorder queues per topic; where nothing waits for it (real "
+                                   "time) it drops the oldest past that, and counts the states it missed"),
     AppArg("rviz", "false", "start RViz with Bob's configuration (needs a ROS 2 distribution)"),
     AppArg("viewer", "false", "serve a live 3D view with controls in the browser (bob_viewer; prints its URL)"),
     AppArg("viewer_port", "8080", "the viewer's HTTP port (the next free one if taken)"),
@@ -79,8 +90,11 @@ def _common_nodes(args: dict[str, str], sim_params: dict) -> list[NodeSpec]:
         from .bag import STORAGES
         if args["storage"] not in STORAGES:
             raise ValueError(f"storage:={args['storage']}: use one of {list(STORAGES)}")
+        queue = int(args["record_queue"]) if args["record_queue"].isdigit() else 0
+        if queue < 1:
+            raise ValueError(f"record_queue:={args['record_queue']}: a whole number of messages >= 1")
         nodes.append(NodeSpec("bob_sim", "recorder_node", "bob_recorder",
-                              {"output": args["record"], "storage": args["storage"]}))
+                              {"output": args["record"], "storage": args["storage"], "queue_depth": queue}))
     if args["rviz"].lower() in TRUE:
         nodes.append(NodeSpec("rviz2", "rviz2", "rviz2", {"__rviz_config": "bob_description/rviz/bob.rviz"}))
     if args["viewer"].lower() in TRUE:
@@ -244,7 +258,57 @@ STYLES = App(
     build=_styles,
 )
 
-APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION, STRIKE, STYLES)}
+
+def _navigate(args: dict[str, str]) -> list[NodeSpec]:
+    from bob_policy.navigate import NavigateError, check_navigate_policy, resolve_navigate
+    try:
+        recover = float(args["recover_after_fall"])
+        reach = float(args["max_goal_distance"])
+    except ValueError:
+        raise ValueError(f"recover_after_fall:={args['recover_after_fall']}, max_goal_distance:="
+                         f"{args['max_goal_distance']}: numbers (s >= 0, m > 0)") from None
+    if not (recover >= 0 and 0 < reach < float("inf")):
+        raise ValueError(f"recover_after_fall:={recover:g} must be >= 0 and max_goal_distance:={reach:g} > 0")
+    # Refused here, before a node starts, when the folder is not a complete navigate policy.
+    try:
+        policy = check_navigate_policy(resolve_navigate(args["policy"]))
+        clip = policy.start_clip(args["initial_skill"])
+    except NavigateError as exc:
+        raise ValueError(str(exc)) from None
+    if args["script"]:
+        from .script import Script
+        Script.load(args["script"])         # a bad script is refused (ScriptError: a ValueError) before any node starts
+    # No reference to follow: the start clip is where Bob starts (and recovers), never a ghost.
+    nodes = _common_nodes(args, {"reference_clip": clip, "root_mode": "free", "reset_mode": "clip",
+                                 "publish_reference": False, "navigate_max_distance": reach, **_scripted(args)})
+    nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
+                          {"controller": "navigate", "policy": str(policy.folder),
+                           "initial_skill": args["initial_skill"], "recover_after_fall": recover,
+                           "stats_file": args["stats"]}))
+    return nodes + _script_node(args)
+
+
+NAVIGATE = App(
+    name="navigate",
+    description="A prior policy (AMP or APP) walks Bob to NAVIGATE goals on /task_goal (frames world and bob) in "
+                "full physics: SUCCESS, TIMEOUT and FALL per goal, the goal a marker; optionally scripted.",
+    arguments=COMMON + (
+        AppArg("policy", "", "a navigate policy: a checkpoint folder or a shipped one's name; empty: the shipped "
+                             "default (navigate_app or navigate_amp, src/bob_policy/policies/)"),
+        AppArg("initial_skill", "", "the skill of the policy's dataset whose clip Bob starts on (default: stand, "
+                                    "else the dataset's first)"),
+        AppArg("max_goal_distance", f"{NavigateRules.max_distance:g}",
+               "m from Bob's pelvis: a goal farther away (or off the floor) is REJECTED"),
+        AppArg("recover_after_fall", "2.0", "simulated s Bob lies fallen before he is put back on his feet where "
+                                            "he fell (0: never)"),
+        AppArg("script", "", "scripted run: navigate goals at simulated times (a name in bob_sim's config/scripts/, "
+                             "e.g. navigate_demo, or a YAML path); empty: none"),
+        AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),
+    ),
+    build=_navigate,
+)
+
+APPS: dict[str, App] = {app.name: app for app in (PLAYBACK, IMITATION, STRIKE, STYLES, NAVIGATE)}
 
 
 def parse_launch_args(items: list[str]) -> dict[str, str]:

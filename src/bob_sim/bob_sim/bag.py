@@ -42,8 +42,11 @@ leaves one.  What remains of the data differs by storage:
 
 * sqlite3 (default): rosbags itself would keep every message in one open
   transaction until ``close()``, so a kill would lose *all* of them.  The
-  recorder therefore commits after ``add_topic``, after each message on a
-  transient_local topic, and otherwise every ``commit_every`` messages,
+  recorder therefore commits after ``add_topic``, after a message on a
+  transient_local topic (at most every ``latched_commit_s``, 0.1 s: a flood of
+  selections, 70 a second in the soak, otherwise costs a disk commit each and
+  slowed the lock-step loop to the disk's pace; one that comes sooner is committed
+  with the next write after that), and otherwise every ``commit_every`` messages,
   ``commit_interval_s`` seconds or 1 MiB, whichever comes first (``flush()``
   commits on demand).  After a kill the ``.db3`` holds every committed message;
   the uncommitted tail is lost.  A ``<name>.db3-journal`` may remain: if SQLite
@@ -306,6 +309,7 @@ class BagRecorder:
         *,
         commit_interval_s: float = 1.0,
         commit_every: int = 100,
+        latched_commit_s: float = 0.1,
         typestore: Typestore | None = None,
     ) -> None:
         """Create the bag folder and open the storage.
@@ -315,6 +319,8 @@ class BagRecorder:
             storage: ``"sqlite3"`` or ``"mcap"``.
             commit_interval_s: sqlite3: commit at least this often while messages arrive.
             commit_every: sqlite3: commit at least every this many messages.
+            latched_commit_s: sqlite3: a latched topic's message is committed once this
+                long has passed since the last commit (at once, if it has).
             typestore: Types for message definitions and ``write``; default ``make_typestore()``.
 
         Raises:
@@ -328,12 +334,15 @@ class BagRecorder:
         self._typestore = typestore or make_typestore()
         self._commit_interval_s = float(commit_interval_s)
         self._commit_every = max(1, int(commit_every))
+        self._latched_commit_s = float(latched_commit_s)
+        self._latched_pending = False
         self._lock = threading.RLock()
         self._connections: dict[str, Connection] = {}
         self._latched: set[str] = set()
         self._counts: dict[str, int] = {}
         self._pending = 0
         self._pending_bytes = 0
+        self._latched_pending = False
         self._last_commit = time.monotonic()
         exists = f"{self.path} exists already; refusing to overwrite a previous bag"
         if self.path.exists():
@@ -426,11 +435,13 @@ class BagRecorder:
             if self._sqlite:
                 self._pending += 1
                 self._pending_bytes += len(data)
+                self._latched_pending |= topic in self._latched
+                since = time.monotonic() - self._last_commit
                 if (
-                    topic in self._latched
+                    (self._latched_pending and since >= self._latched_commit_s)
                     or self._pending >= self._commit_every
                     or self._pending_bytes >= _MAX_PENDING_BYTES
-                    or time.monotonic() - self._last_commit >= self._commit_interval_s
+                    or since >= self._commit_interval_s
                 ):
                     self._commit()
 
@@ -478,6 +489,7 @@ class BagRecorder:
             self._writer.storage.conn.commit()
         self._pending = 0
         self._pending_bytes = 0
+        self._latched_pending = False
         self._last_commit = time.monotonic()
 
 

@@ -30,7 +30,8 @@ from bob_description.kinematics import parse_urdf
 from . import topics
 from .bag import read_bag
 
-MARKER_SLOTS = 8
+MARKER_SLOTS = 8                # of each shape drawn
+CYLINDER = 3                    # visualization_msgs/Marker CYLINDER: a navigate goal's disc
 GHOST_RGBA = (0.95, 0.85, 0.3, 0.3)
 
 
@@ -117,13 +118,14 @@ class SceneBuilder:
                 body.add_geom(type=kinds[v.kind], size=list(v.size), rgba=list(rgba), contype=0, conaffinity=0)
                 self.slots.append((prefix, v))
         self.marker_slot0 = len(self.slots)
-        for _ in range(MARKER_SLOTS):
-            body = spec.worldbody.add_body(mocap=True, pos=[0, 0, -5])
-            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.1, 0, 0], rgba=[1, 0, 0, 0.6],
-                          contype=0, conaffinity=0)
+        # Marker slots: spheres (targets, hits), then cylinders (a navigate goal: a disc on the floor).
+        for kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+            for _ in range(MARKER_SLOTS):
+                body = spec.worldbody.add_body(mocap=True, pos=[0, 0, -5])
+                body.add_geom(type=kind, size=[0.1, 0.01, 0], rgba=[1, 0, 0, 0.6], contype=0, conaffinity=0)
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self.marker_geoms = list(range(self.model.ngeom - MARKER_SLOTS, self.model.ngeom))
+        self.marker_geoms = list(range(self.model.ngeom - 2 * MARKER_SLOTS, self.model.ngeom))
 
     def place(self, link_poses: dict[str, np.ndarray], markers: dict) -> None:
         d = self.data
@@ -134,16 +136,22 @@ class SceneBuilder:
                 continue
             m = pose @ v.origin
             d.mocap_pos[i], d.mocap_quat[i] = m[:3, 3], _quat(m[:3, :3])
-        live = [mk for mk in markers.values()][:MARKER_SLOTS]
-        for j in range(MARKER_SLOTS):
-            slot, geom = self.marker_slot0 + j, self.marker_geoms[j]
-            if j < len(live):
-                mk = live[j]
-                d.mocap_pos[slot] = (mk.pose.position.x, mk.pose.position.y, mk.pose.position.z)
-                self.model.geom_size[geom, 0] = max(mk.scale.x / 2, 1e-3)
-                self.model.geom_rgba[geom] = (mk.color.r, mk.color.g, mk.color.b, mk.color.a)
-            else:
-                d.mocap_pos[slot] = (0, 0, -5)
+        # RViz's shapes: a CYLINDER marker (type 3) is a cylinder (x, y: diameters, z: height),
+        # anything else drawn as a sphere of diameter scale.x.
+        cylinders = [mk for mk in markers.values() if mk.type == CYLINDER][:MARKER_SLOTS]
+        spheres = [mk for mk in markers.values() if mk.type != CYLINDER][:MARKER_SLOTS]
+        for offset, live in ((0, spheres), (MARKER_SLOTS, cylinders)):
+            for j in range(MARKER_SLOTS):
+                slot, geom = self.marker_slot0 + offset + j, self.marker_geoms[offset + j]
+                if j < len(live):
+                    mk = live[j]
+                    d.mocap_pos[slot] = (mk.pose.position.x, mk.pose.position.y, mk.pose.position.z)
+                    self.model.geom_size[geom, 0] = max(mk.scale.x / 2, 1e-3)
+                    if offset:
+                        self.model.geom_size[geom, 1] = max(mk.scale.z / 2, 1e-3)
+                    self.model.geom_rgba[geom] = (mk.color.r, mk.color.g, mk.color.b, mk.color.a)
+                else:
+                    d.mocap_pos[slot] = (0, 0, -5)
         mujoco.mj_kinematics(self.model, d)
 
 
@@ -238,13 +246,15 @@ def render_bag(bag: Path, out: Path, fps: float = 30.0, width: int = 640, height
     camera.distance, camera.azimuth, camera.elevation = 4.0, 135.0, -15.0
     out.mkdir(parents=True, exist_ok=True)
     images = []
-    look = None
+    look, view = None, np.array([camera.distance, camera.elevation])
     for t, poses, mks in frames:
         root = poses.get("pelvis")
-        target = root[:3, 3] if root is not None else np.zeros(3)
+        target, wanted = framing(root[:3, 3] if root is not None else np.zeros(3), mks)
         # Follow Bob smoothly, as RViz's orbit camera would if one dragged it along.
         look = target.copy() if look is None else 0.9 * look + 0.1 * target
+        view = 0.8 * view + 0.2 * np.asarray(wanted)
         camera.lookat[:] = (look[0], look[1], 0.9)
+        camera.distance, camera.elevation = view
         scene.place(poses, mks)
         renderer.update_scene(scene.data, camera)
         images.append(renderer.render().copy())
@@ -254,6 +264,20 @@ def render_bag(bag: Path, out: Path, fps: float = 30.0, width: int = 640, height
     imageio.imwrite(paths["sheet"], contact_sheet(images, sheet_frames))
     imageio.imwrite(paths["last"], images[-1])
     return paths
+
+
+def framing(bob: np.ndarray, markers: dict, near: float = 4.0, widest: float = 30.0) -> tuple[np.ndarray, tuple]:
+    """Where the camera looks, from how far and how steeply: at Bob from `near` m, 15
+    degrees down; with a navigate goal (a cylinder marker) shown, at the middle of Bob
+    and the goal, far enough back and looking down enough (up to 35 degrees) that both
+    are in the picture (up to `widest` m)."""
+    goals = [mk for mk in markers.values() if mk.type == CYLINDER]
+    if not goals:
+        return np.asarray(bob, dtype=float), (near, -15.0)
+    g = goals[0].pose.position
+    goal = np.array([g.x, g.y, bob[2]])
+    gap = float(np.linalg.norm(goal[:2] - bob[:2]))
+    return 0.5 * (bob + goal), (min(max(near, 1.3 * gap + 2.5), widest), -15.0 - min(gap, 10.0) * 2.0)
 
 
 def contact_sheet(images: list[np.ndarray], count: int = 6, columns: int = 3) -> np.ndarray:

@@ -6,6 +6,9 @@ strike goal) and strike targets. `--app playback` runs the playback app instead
 (Bob tracking a clip, root held). `--app styles` runs the styles app: one
 multi-skill policy (the shipped `walk_styles`, or `--policy FOLDER`) for 60
 simulated seconds of style changes every 2-4 s (config/scripts/styles_demo.yaml).
+`--app navigate` runs the navigate app: a prior policy (the shipped default, or
+`--policy FOLDER`) walks Bob to five goals, close and far, over 90 simulated
+seconds (config/scripts/navigate_demo.yaml); its report has each goal's outcome.
 Each runs in lock-step, records a rosbag2 bag, evaluates it (tracking error,
 events; for the strike app the skill timeline and the strikes; for the styles app
 the style timeline, per-style error, falls and switches) and renders what RViz
@@ -24,7 +27,8 @@ from .evaluate import evaluate_bag, write_report
 from .runner import LaunchError, run_app
 
 # Per app: (default duration in simulated s, video frames/s, default script).
-DEFAULTS = {"strike": (30.0, 15.0, "strike_demo"), "playback": (6.0, 30.0, ""), "styles": (60.0, 15.0, "styles_demo")}
+DEFAULTS = {"strike": (30.0, 15.0, "strike_demo"), "playback": (6.0, 30.0, ""), "styles": (60.0, 15.0, "styles_demo"),
+            "navigate": (90.0, 10.0, "navigate_demo")}
 STYLES_POLICY = "walk_styles"      # the shipped multi-skill policy the styles demo runs
 
 
@@ -40,10 +44,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="strike, styles: the script (name or YAML path; default strike_demo, styles_demo)")
     parser.add_argument("--policy-set", default="strike", help="strike: the policy set (name or YAML path)")
     parser.add_argument("--policy", default=None, help=f"styles: the multi-skill policy (default: the shipped "
-                                                       f"{STYLES_POLICY!r}) or a checkpoint folder")
+                                                       f"{STYLES_POLICY!r}) or a checkpoint folder; navigate: the "
+                                                       "navigate policy (default: the shipped one) or a folder")
     parser.add_argument("--skill-set", default="walk_styles", help="styles: the app's skill set (name or YAML path)")
     parser.add_argument("--mode", default="lockstep", choices=["lockstep", "realtime"])
-    parser.add_argument("--fps", type=float, default=None, help="video frames/s (default: 15 strike, 30 playback)")
+    parser.add_argument("--fps", type=float, default=None,
+                        help="video frames/s (default: 15 strike and styles, 30 playback, 10 navigate)")
     args = parser.parse_args(argv)
     default_duration, default_fps, default_script = DEFAULTS[args.app]
     duration = args.duration if args.duration is not None else default_duration
@@ -66,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         app_args = {"script": script, "policy": policy, "skill_set": args.skill_set}
         what = f"script {script}, policy {policy}, skill set {args.skill_set}"
+    elif args.app == "navigate":
+        app_args = {"script": script, "policy": args.policy or ""}
+        what = f"script {script}, policy {args.policy or 'the shipped default'}"
     else:
         app_args = {"clip": args.clip}
         what = args.clip
@@ -97,7 +106,13 @@ def main(argv: list[str] | None = None) -> int:
     if report.styles:
         summary["styles"] = {"switches": report.styles["switches"],
                              "per_skill": report.styles["per_skill"]}
+    if report.navigate:
+        summary["navigate"] = {k: report.navigate[k] for k in ("goals", "judged", "success", "success_rate",
+                                                               "falls", "outcomes")}
     print(json.dumps(summary, indent=2))
+    if report.navigate:
+        from .timeline import navigate_lines
+        print("\n".join(navigate_lines(report.navigate)))
     for note in report.notes:
         print(f"note    {note}")
     print(f"bag     {bag}")

@@ -12,6 +12,10 @@ Where one network drove several skills (the styles app: every reference names th
 same controller), `styles` has each selection measured (bob_sim.timeline.SwitchRule):
 per skill the tracking error from 1 s after each change and survival, per change the
 falls within 2 s and the time until the error settled, per ordered pair of skills.
+Where navigate goals ran (the navigate app), `navigate` has each one: where it was
+sent and placed, its distance and time limit, its outcome (SUCCESS, TIMEOUT, FALL,
+replaced, open), the time it took, the pelvis's path length and the falls, and the
+totals (bob_sim.timeline.navigate_goals; Bob's path from /bob/state).
 A run with several episodes (resets, a restarted simulator; /bob/state says) is
 reported in total and per episode, on the run's time (bob_sim.timeline.RunClock);
 its plots break at the episodes' boundaries.
@@ -28,9 +32,10 @@ import numpy as np
 from . import topics
 from .bag import bag_summary, read_bag
 from .bag_view import _compose, _stamp, _tf_matrix
-from .tasks import EventType
-from .timeline import (EventRecord, ReferenceRecord, RunClock, measure_selections, selections_from_segments,
-                       skill_segments, skills_summary, strike_attempts, strike_summary, styles_summary)
+from .tasks import EventType, GoalType
+from .timeline import (EventRecord, ReferenceRecord, RunClock, measure_selections, navigate_goals, navigate_summary,
+                       selections_from_segments, skill_segments, skills_summary, strike_attempts, strike_summary,
+                       styles_summary)
 
 BODIES = ("pelvis", "torso", "head", "right_thigh", "right_shin", "right_foot", "right_upper_arm",
           "right_forearm", "right_hand", "left_thigh", "left_shin", "left_foot", "left_upper_arm",
@@ -60,6 +65,7 @@ class RunReport:
     skills: dict = field(default_factory=dict)              # timeline, per skill (time, controller, error)
     strike: dict = field(default_factory=dict)              # attempts, hits, hit rate, time to hit
     styles: dict = field(default_factory=dict)              # one network, several skills: selections, switches
+    navigate: dict = field(default_factory=dict)            # navigate goals: per goal and in total
     notes: list = field(default_factory=list)               # what a reader must know (stand-ins)
     # Per episode (a reset or a restarted simulator starts one): where it lies on the run's
     # time, its steps, seconds, tracking error, falls and strikes.
@@ -91,6 +97,8 @@ def evaluate_bag(bag: Path) -> RunReport:
     raw_events, raw_references = [], []     # (stamp, receive time, message)
     goals: dict = {}
     states = []                             # (episode, step, stamp, receive time)
+    pelvis = []                             # (stamp, receive time, x, y) of each state
+    sent = {}                               # navigate goal id -> (frame, position, radius as sent)
     wanted = [t.name for t in (topics.TF, topics.EVENTS, topics.STATE, topics.REFERENCE, topics.TASK_GOAL)
               if t.name in summary.topics]
     for topic, _type, recv, msg in read_bag(bag, wanted):
@@ -106,9 +114,12 @@ def evaluate_bag(bag: Path) -> RunReport:
             continue
         if topic == topics.TASK_GOAL.name:
             goals[msg.id] = (msg.limb, (msg.position.x, msg.position.y, msg.position.z))
+            if msg.type == GoalType.NAVIGATE:
+                sent[msg.id] = (msg.header.frame_id or "world", (msg.position.x, msg.position.y), msg.radius)
             continue
         if topic == topics.STATE.name:
             states.append((msg.episode, msg.step, _stamp(msg.header.stamp), recv))
+            pelvis.append((_stamp(msg.header.stamp), recv, msg.root_pose.position.x, msg.root_pose.position.y))
             continue
         for tr in msg.transforms:
             edges[tr.child_frame_id] = (tr.header.frame_id, _tf_matrix(tr))
@@ -149,11 +160,16 @@ def evaluate_bag(bag: Path) -> RunReport:
     falls_at = [r.time for r in records if r.type == EventType.FALL]
     respawns_at = [r.time for r in records if r.type == EventType.RESPAWN]
     styles = _styles(segments, series, falls_at, respawns_at + clock.boundaries)
+    path = sorted((clock.run_time(t, recv), x, y) for t, recv, x, y in pelvis)
+    navigate = _navigate(records, path, run_end, sent)
+    if navigate:
+        series["pelvis"] = path             # the navigate picture's path
     return RunReport(bag=str(bag), steps=sum(e.steps for e in clock.episodes),
                      sim_seconds=sum(e.seconds for e in clock.episodes), wall_seconds=summary.duration_ns / 1e9,
                      tracking_error_cm=_tracking(err_global, err_local), events=dict(events), rejected=rejected,
                      falls=len(falls_at), falls_at=falls_at,
-                     respawns_at=respawns_at, skills=skills, strike=strike, styles=styles, notes=notes,
+                     respawns_at=respawns_at, skills=skills, strike=strike, styles=styles, navigate=navigate,
+                     notes=notes,
                      episodes=_per_episode(clock, placed, records, attempts), series=series)
 
 
@@ -167,6 +183,15 @@ def _styles(segments: list, series: dict, falls_at: list, restarts: list) -> dic
     measured = measure_selections(selections_from_segments(segments, restarts), series["time"],
                                   {"global": series["global"], "root_relative": series["root_relative"]}, falls_at)
     return {"controller": drivers.pop(), **styles_summary(measured, skills), "selections": measured}
+
+
+def _navigate(records: list, path: list, end: float, sent: dict) -> dict:
+    """The run's navigate goals, measured; {} where there were none (sent or set)."""
+    if not sent and not any(r.type == EventType.GOAL_SET and r.detail == "navigate" for r in records):
+        return {}
+    rejected = [{"id": r.goal_id, "time": r.time, "reason": r.detail} for r in records
+                if r.type == EventType.REJECTED and r.goal_id in sent]
+    return navigate_summary(navigate_goals(records, path, end, sent), rejected)
 
 
 def _per_episode(clock: RunClock, placed: list, records: list, attempts: list) -> list[dict]:
@@ -188,7 +213,8 @@ def _per_episode(clock: RunClock, placed: list, records: list, attempts: list) -
 
 def write_report(report: RunReport, out: Path) -> dict[str, Path]:
     """report.json; where there was a reference, a tracking-error plot; where skills ran
-    (the strike app), the timeline plot (timeline.png)."""
+    (the strike app), the timeline plot (timeline.png); where navigate goals ran, Bob's
+    path and the goals from above (navigate.png)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -215,4 +241,7 @@ def write_report(report: RunReport, out: Path) -> dict[str, Path]:
     if report.skills or report.strike:
         from .timeline_plot import plot_timeline
         paths["timeline"] = plot_timeline(report, out / "timeline.png")
+    if report.navigate:
+        from .navigate_plot import plot_navigate
+        paths["navigate"] = plot_navigate(report, out / "navigate.png")
     return paths

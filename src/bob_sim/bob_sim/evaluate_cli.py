@@ -1,4 +1,5 @@
-"""`./bob eval-bag BAG [-o OUT]`: report.json and a tracking-error plot from a bag."""
+"""`./bob eval-bag BAG [-o OUT]`: report.json and a tracking-error plot from a bag; for a
+navigate run also each goal's outcome as text, one line a goal, and navigate.png."""
 from __future__ import annotations
 
 import argparse
@@ -22,6 +23,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     paths = write_report(report, args.out or args.bag.parent)
     print(json.dumps(report.to_json(), indent=2))
+    if report.navigate:
+        from .timeline import navigate_lines
+        print("\n".join(navigate_lines(report.navigate)))
     for kind, path in paths.items():
         print(f"{kind:7s} {path}")
     return 0

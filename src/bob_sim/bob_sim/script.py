@@ -1,4 +1,4 @@
-"""Scripted runs: skill selections and strike targets at given simulated times. ROS-free.
+"""Scripted runs: skill selections, strike targets and navigate goals at given simulated times. ROS-free.
 
 A script is YAML (format below; config/scripts/*.yaml ship with bob_sim), run by
 the script node (`script_node`) beside an app: each action is sent once, with
@@ -17,6 +17,7 @@ the first state at or after its time.
           timeout: 3.0        # s; 0: none
       - {at: 6.0, strike: {id: k2, limb: right_foot, frame: bob, position: [0.6, 0.0, 1.35]}}
       - {at: 9.0, clear: true}                   # no goal
+      - {at: 10.0, navigate: {id: g1, frame: bob, position: [8.0, -3.0], radius: 0.5, timeout: 20}}
 
 Target frames: `world` (x, y, z in the world), `bob` (x forward and y left of
 Bob's pelvis heading, z above the floor), `reference` (above), moved by how far
@@ -30,6 +31,15 @@ cycle ahead, it would stand where Bob's pelvis or torso passes first, which fail
 the goal (the strike rule's forbidden bodies). It is sent at once, stamped with
 that time (TaskGoal.header.stamp), and the simulator sets it then: in lock-step
 the run is the same however late the message arrives.
+
+A `navigate` goal (the navigate app) is a point on the ground: `position` [x, y]
+in its `frame`, `world` or `bob` (x forward, y left of Bob's pelvis heading, from
+the pelvis); `radius` (m, > 0; default 0.5) and `timeout` (s, >= 0; 0: the
+simulator's rule, distance / 0.7 m/s + 5 s). It goes out in its own frame and the
+simulator places it when it takes effect, on the next step (bob_sim.navigation).
+Every key is checked when the script loads: an unknown one, a frame other than
+those two, a position that is not two finite numbers, a radius <= 0, a negative
+timeout or an id used twice is refused with the reason.
 """
 from __future__ import annotations
 
@@ -44,8 +54,10 @@ import yaml
 from bob_description.paths import share_path
 
 from .envs.rotations import heading, quat_rotate, yaw_quat
+from .navigation import FRAMES as NAVIGATE_FRAMES, SUCCESS_RADIUS
 
 FRAMES = ("world", "bob", "reference")
+ACTIONS = ("select", "strike", "clear", "navigate")
 
 
 class ScriptError(ValueError):
@@ -66,21 +78,35 @@ class StrikeSpec:
 
 
 @dataclass(frozen=True)
+class NavigateSpec:
+    id: str
+    position: tuple = (0.0, 0.0)    # x, y in `frame`, on the ground
+    frame: str = "world"            # world | bob
+    radius: float = SUCCESS_RADIUS
+    timeout: float = 0.0            # 0: the simulator's rule (distance / 0.7 m/s + 5 s)
+
+
+@dataclass(frozen=True)
 class Action:
     at: float
     select: Optional[dict] = None   # {"name": ...} | {"index": ...} | {"one_hot": [...]}
     strike: Optional[StrikeSpec] = None
     clear: bool = False
+    navigate: Optional[NavigateSpec] = None
 
     @property
     def kind(self) -> str:
-        return "select" if self.select is not None else "strike" if self.strike is not None else "clear"
+        return ("select" if self.select is not None else "strike" if self.strike is not None
+                else "navigate" if self.navigate is not None else "clear")
 
     def describe(self) -> str:
         if self.select is not None:
             return f"select {self.select}"
         if self.strike is not None:
             return f"strike {self.strike.id} ({self.strike.limb}, {self.strike.frame} frame)"
+        if self.navigate is not None:
+            n = self.navigate
+            return f"navigate {n.id} to {list(n.position)} ({n.frame} frame)"
         return "clear the goal"
 
 
@@ -95,6 +121,11 @@ class Script:
         if not isinstance(d, dict) or not isinstance(d.get("actions"), list):
             raise ScriptError(f"{source}: expected a mapping with an `actions` list")
         actions = [_action(a, f"{source}: action {i}") for i, a in enumerate(d["actions"])]
+        ids = [a.navigate.id for a in actions if a.navigate is not None]
+        twice = sorted({i for i in ids if ids.count(i) > 1})
+        if twice:
+            raise ScriptError(f"{source}: navigate goal ids {twice} are used more than once (events name "
+                              "goals by id)")
         actions.sort(key=lambda a: a.at)
         return cls(actions, source, [False] * len(actions))
 
@@ -151,10 +182,10 @@ def _action(a, where: str) -> Action:
     if not isinstance(a, dict) or "at" not in a:
         raise ScriptError(f"{where}: needs `at` (simulated seconds)")
     at = _number(a["at"], f"{where}: at")
-    kinds = [k for k in ("select", "strike", "clear") if k in a]
-    extra = set(a) - {"at", "select", "strike", "clear"}
+    kinds = [k for k in ACTIONS if k in a]
+    extra = set(a) - {"at", *ACTIONS}
     if len(kinds) != 1 or extra:
-        raise ScriptError(f"{where}: give `at` and exactly one of select, strike, clear (got {sorted(a)})")
+        raise ScriptError(f"{where}: give `at` and exactly one of {', '.join(ACTIONS)} (got {sorted(a)})")
     if "select" in a:
         sel = a["select"]
         sel = {"name": sel} if isinstance(sel, str) else sel
@@ -163,6 +194,8 @@ def _action(a, where: str) -> Action:
         return Action(at, select=dict(sel))
     if "clear" in a:
         return Action(at, clear=True)
+    if "navigate" in a:
+        return Action(at, navigate=_navigate(a["navigate"], at, f"{where}: navigate"))
     s = a["strike"]
     if not isinstance(s, dict) or not s.get("limb"):
         raise ScriptError(f"{where}: strike needs at least a limb")
@@ -182,6 +215,32 @@ def _action(a, where: str) -> Action:
         min_speed=_number(s.get("min_speed", 0.0), f"{where}: min_speed"),
         timeout=_number(s.get("timeout", 0.0), f"{where}: timeout"),
         lead=_number(s.get("lead", 0.3), f"{where}: lead"), skill=str(s.get("skill") or "")))
+
+
+def _navigate(n, at: float, where: str) -> NavigateSpec:
+    if not isinstance(n, dict):
+        raise ScriptError(f"{where}: expected a mapping {{id, frame, position: [x, y], radius, timeout}}, got {n!r}")
+    extra = set(n) - set(NavigateSpec.__dataclass_fields__)
+    if extra:
+        raise ScriptError(f"{where}: unknown keys {sorted(extra)}; known: {sorted(NavigateSpec.__dataclass_fields__)}")
+    frame = n.get("frame", "world")
+    if frame not in NAVIGATE_FRAMES:
+        raise ScriptError(f"{where}: frame {frame!r} is not one of {list(NAVIGATE_FRAMES)}")
+    pos = n.get("position")
+    if not isinstance(pos, (list, tuple)) or len(pos) != 2:
+        raise ScriptError(f"{where}: position must be [x, y] (a point on the ground), got {pos!r}")
+    radius = _number(n.get("radius", SUCCESS_RADIUS), f"{where}: radius")
+    if radius <= 0:
+        raise ScriptError(f"{where}: radius must be > 0, got {radius:g}")
+    timeout = _number(n.get("timeout", 0.0), f"{where}: timeout")
+    if timeout < 0:
+        raise ScriptError(f"{where}: timeout must be >= 0 (0: distance / 0.7 m/s + 5 s), got {timeout:g}")
+    goal_id = n.get("id", f"goal@{at:g}")
+    if not isinstance(goal_id, (str, int)) or isinstance(goal_id, bool) or not str(goal_id):
+        raise ScriptError(f"{where}: id must be a name, got {goal_id!r} (quote it: YAML reads on, off, yes, no "
+                          "as true or false)")
+    goal_id = str(goal_id)
+    return NavigateSpec(goal_id, tuple(_number(v, f"{where}: position") for v in pos), frame, radius, timeout)
 
 
 # A `reference` target is for a strike at least this far ahead: the goal message has to

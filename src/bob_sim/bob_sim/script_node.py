@@ -1,5 +1,5 @@
-"""The script node: sends a script's skill selections and strike goals at their
-simulated times (bob_sim.script has the format).
+"""The script node: sends a script's skill selections, strike goals and navigate
+goals at their simulated times (bob_sim.script has the format).
 
 Watches /bob/state (simulated time, Bob's pose for `bob`-frame targets) and
 /bob/reference (the running skill's reference, for `reference`-frame targets);
@@ -104,8 +104,14 @@ class ScriptNode(Node):
                 sel.header.stamp = msg.header.stamp
                 self.pub_select.publish(sel)
             else:
-                goal, at = TaskGoal(type=TaskGoal.NONE, id="clear"), now
-                if action.strike is not None:
+                goal, at, frame = TaskGoal(type=TaskGoal.NONE, id="clear"), now, "world"
+                if action.navigate is not None:
+                    # Sent in its own frame: the simulator places a `bob` goal from Bob's pose
+                    # when it takes effect (bob_sim.navigation).
+                    n = action.navigate
+                    goal, frame = TaskGoal(id=n.id, type=TaskGoal.NAVIGATE, radius=n.radius, timeout=n.timeout), n.frame
+                    goal.position.x, goal.position.y = (float(v) for v in n.position)
+                elif action.strike is not None:
                     s = action.strike
                     q = msg.root_pose.orientation
                     try:
@@ -123,7 +129,7 @@ class ScriptNode(Node):
                 # it: the next step, whether the goal reaches the simulator before this StepDone
                 # or after (two topics keep no order), so lock-step runs set it on the same step.
                 goal.header.stamp = stamp(max(at, now + 1e-6))
-                goal.header.frame_id = "world"
+                goal.header.frame_id = frame
                 self.pub_goal.publish(goal)
             self.script.mark_sent(number)
             self.get_logger().info(f"t={now:.2f} s: {action.describe()}"

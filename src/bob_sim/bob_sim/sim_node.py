@@ -26,6 +26,13 @@ is refused with a logged reason and a REJECTED event, and the last valid command
 is kept; the simulation keeps running. Targets past a range by less than the
 margin are clipped to it and counted (a log line at most once a simulated second).
 
+NAVIGATE goals (frames `world` and `bob`) follow bob_sim.navigation's rules: placed
+on the ground when they take effect (`bob`: from Bob's pelvis then), refused when
+off the floor or more than `navigate_max_distance` m from him (the goal open then
+stays open), judged SUCCESS (at once where he already stands on it), TIMEOUT (their
+own `timeout`, else distance / 0.7 m/s + 5 s: GOAL_SET's value) or FALL (he fell
+while it was open); one that replaces an open one ends it with a FAILED "replaced".
+
 Faults and lifecycle:
 - A dead controller. Once a controller has answered, no command for
   `command_timeout` wall seconds (default 1 in real time, twice the policy node's
@@ -73,11 +80,12 @@ from bob_retarget.library import resolve_clip
 from . import topics
 from bob_description.ros_tf import TfTree, point, quaternion, stamp, stamp_to_sec
 
+from .navigation import NavigateRules
 from .placement import Placement
 from .ros_convert import StateMessages, event_msg, floats
 from .simulator import BobSimulator, CommandError
 from .stopping import StopRequest
-from .tasks import Event, EventType, Goal, GoalError, GoalType
+from .tasks import Event, EventType, Goal, GoalError, GoalType, place_navigate
 from .world import WorldConfig
 
 SOURCE = "bob_sim"
@@ -107,6 +115,8 @@ class SimNode(Node):
         self.declare_parameter("wait_for_done", "")
         # A command with a target further than this (rad) past its joint's range is refused.
         self.declare_parameter("command_margin", 0.5)
+        # A NAVIGATE goal farther than this (m) from Bob's pelvis is out of reach (bob_sim.navigation).
+        self.declare_parameter("navigate_max_distance", NavigateRules().max_distance)
         p = lambda name: self.get_parameter(name).value  # noqa: E731
 
         self.mode = p("mode")
@@ -117,6 +127,8 @@ class SimNode(Node):
         self.declare_parameter("command_timeout", 1.0 if self.mode == "realtime" else 5.0)
         self.command_timeout = _non_negative("command_timeout", p("command_timeout"))
         self.command_margin = _non_negative("command_margin", p("command_margin"))
+        self.navigate_rules = NavigateRules(max_distance=_non_negative("navigate_max_distance",
+                                                                       p("navigate_max_distance")))
         self.stop = StopRequest().install()
         self.duration = float(p("duration"))
         self.publish_reference = bool(p("publish_reference"))
@@ -321,12 +333,11 @@ class SimNode(Node):
 
     def on_goal(self, msg: TaskGoal) -> None:
         try:
-            if msg.header.frame_id not in ("", "world"):
-                raise GoalError(f"goal frame {msg.header.frame_id!r} is not 'world'")
             goal = Goal.checked(msg.type, (msg.position.x, msg.position.y, msg.position.z), msg.radius,
-                                msg.limb, msg.min_speed, msg.timeout, msg.id, self.sim.config.strike)
+                                msg.limb, msg.min_speed, msg.timeout, msg.id, self.sim.config.strike,
+                                frame=msg.header.frame_id)
         except GoalError as exc:
-            self._reject(f"goal {msg.id!r}: {exc}", msg.id)
+            self._reject(f"goal {msg.id!r}: {exc}{self._kept()}", msg.id)
             return
         at = stamp_to_sec(msg.header.stamp)
         if at > self.sim.time + 1e-9:
@@ -337,13 +348,44 @@ class SimNode(Node):
 
     def _set_goal(self, goal: Goal) -> None:
         self.scheduled_goal = None
+        if goal.type == GoalType.NAVIGATE:
+            # Placed now, from where Bob is (a `bob` goal; its time limit); out of reach: refused,
+            # and the goal open now stays open.
+            s = self.sim.state()
+            try:
+                goal = place_navigate(goal, s.root_pos, s.root_quat, self.navigate_rules, self.sim.config.floor_size)
+            except GoalError as exc:
+                self._reject(f"goal {goal.id!r}: {exc}{self._kept()}", goal.id)
+                return
+        # An open navigate goal that this one replaces ends, with an event that says so.
+        self._publish_events(self.sim.goals.replaced_by(goal, self.sim.time))
         self.sim.set_goal(goal)
         self.goal_marker = goal if goal.type != GoalType.NONE else None
         kind = GoalType(goal.type).name.lower()
-        self.pub_events.publish(event_msg(Event(EventType.GOAL_SET, kind, goal.id, tuple(goal.position)),
+        limit = goal.timeout if goal.type == GoalType.NAVIGATE else 0.0     # the time limit, s
+        self.pub_events.publish(event_msg(Event(EventType.GOAL_SET, kind, goal.id, tuple(goal.position), limit),
                                           self.sim.time, SOURCE))
+        self._publish_events(self.sim.goals.navigate_started(self.sim.data, self.sim.time))
         if _listened(self.pub_markers):
             self.publish_markers()
+
+    def _kept(self) -> str:
+        """What a refused goal leaves open, for its REJECTED event."""
+        goal = self.sim.goals.goal
+        return f"; goal {goal.id!r} stays open" if goal is not None else ""
+
+    def _publish_events(self, events: list[Event]) -> None:
+        """A step's (or a goal's) events, out: a goal's end takes its marker away, a hit
+        shows where it was, and a fall ends an open navigate goal (its FALL names it)."""
+        for e in events:
+            if e.type == EventType.FALL:
+                e = self.sim.goals.fell(e)
+            self.pub_events.publish(event_msg(e, self.sim.time, SOURCE))
+            if e.type in (EventType.HIT, EventType.SUCCESS, EventType.FAILED, EventType.TIMEOUT) or (
+                    e.type == EventType.FALL and e.goal_id):
+                self.goal_marker = None
+                if e.type == EventType.HIT:
+                    self.hit_marker = (e.position, self.sim.time)
 
     def on_reference(self, msg: ReferenceMotion) -> None:
         if msg.episode != self.sim.episode or msg.step > self.sim.step_count:
@@ -431,12 +473,7 @@ class SimNode(Node):
     def advance(self) -> None:
         events = self.sim.step(self.targets)
         self._state_serial += 1
-        for e in events:
-            self.pub_events.publish(event_msg(e, self.sim.time, SOURCE))
-            if e.type in (EventType.HIT, EventType.SUCCESS, EventType.FAILED, EventType.TIMEOUT):
-                self.goal_marker = None
-                if e.type == EventType.HIT:
-                    self.hit_marker = (e.position, self.sim.time)
+        self._publish_events(events)
         # A scheduled goal due now is watched from the coming step: set before this state
         # goes out, so the state says so (BobState.goal_id) and the policy answers it with
         # the goal in view, however late the goal's own message reaches the policy node.
@@ -573,6 +610,7 @@ class SimNode(Node):
                 target.scale.x = target.scale.y = target.scale.z = d
             target.color.r, target.color.g, target.color.b, target.color.a = 0.9, 0.2, 0.2, 0.6
         markers.append(target)
+        markers.append(self._goal_pole(goal, t))
         hit = Marker(ns="hit", id=0, type=Marker.SPHERE)
         hit.header.frame_id, hit.header.stamp = "world", t
         if self.hit_marker is not None and self.sim.time - self.hit_marker[1] < 1.0:
@@ -585,6 +623,22 @@ class SimNode(Node):
             hit.action = Marker.DELETE
         markers.append(hit)
         self.pub_markers.publish(MarkerArray(markers=markers))
+
+    @staticmethod
+    def _goal_pole(goal: Optional[Goal], t) -> Marker:
+        """A navigate goal's pole (ns `goal_pole`): a thin 1.8 m post on its disc, to be seen
+        from afar; DELETE while no navigate goal is open."""
+        pole = Marker(ns="goal_pole", id=0, type=Marker.CYLINDER)
+        pole.header.frame_id, pole.header.stamp = "world", t
+        if goal is None or goal.type != GoalType.NAVIGATE:
+            pole.action = Marker.DELETE
+            return pole
+        pole.action = Marker.ADD
+        pole.pose.position = point((goal.position[0], goal.position[1], 0.9))
+        pole.pose.orientation = quaternion((1, 0, 0, 0))
+        pole.scale.x, pole.scale.y, pole.scale.z = 0.06, 0.06, 1.8
+        pole.color.r, pole.color.g, pole.color.b, pole.color.a = 0.9, 0.2, 0.2, 0.9
+        return pole
 
 
 class ClipCount:

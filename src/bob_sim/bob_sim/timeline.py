@@ -377,3 +377,126 @@ def selections_from_segments(segments: list[Segment], restarts: Sequence[float] 
                   and not any(abs(r - s.start) < 1e-6 for r in restarts))
         out.append(Selection(s.skill, s.start, s.end, before.skill if change else None))
     return out
+
+
+# -- navigate goals: how each one went -------------------------------------------------------
+CLOSE_M, FAR_M = 15.0, 25.0         # issue 18's bands: close goals under 15 m, far ones over 25 m
+
+
+@dataclass
+class NavigateGoal:
+    id: str
+    set_at: float
+    frame: str = "world"             # the frame it was sent in (/task_goal)
+    sent: tuple = ()                 # its position in that frame, as sent
+    position: tuple = (0.0, 0.0)     # where the simulator placed it (world, on the ground)
+    radius: float = 0.5              # m: success
+    distance_m: float = 0.0          # from the pelvis when set
+    time_limit_s: float = 0.0
+    outcome: str = "open"            # success, timeout, fall, replaced, open
+    ended_at: Optional[float] = None
+    time_s: Optional[float] = None   # from set to its end (or to the run's end, open)
+    path_m: float = 0.0              # the pelvis's path on the ground meanwhile
+    final_distance_m: Optional[float] = None
+    falls: int = 0                   # falls while it was open (a fall ends it)
+    detail: str = ""
+
+    @property
+    def band(self) -> str:
+        return "close" if self.distance_m < CLOSE_M else "far" if self.distance_m > FAR_M else "middle"
+
+
+def navigate_goals(events: list[EventRecord], path: Sequence[tuple], end: float,
+                   sent: Optional[dict] = None) -> list[NavigateGoal]:
+    """Every navigate goal the simulator took (GOAL_SET "navigate") and how it ended: its
+    SUCCESS, TIMEOUT, FALL, or the FAILED "replaced" of a goal that took its place; still
+    open at the run's end `end` otherwise. `path`: (run time, x, y) of Bob's pelvis, in
+    time order; `sent`: goal id -> (frame, position, radius) as /task_goal carried it."""
+    from .navigation import SUCCESS_RADIUS, ground_distance
+    from .tasks import REPLACED
+
+    sent = sent or {}
+    p = np.asarray(path, dtype=float).reshape(-1, 3)
+    goals: list[NavigateGoal] = []
+    current: Optional[NavigateGoal] = None
+
+    def pelvis_at(t: float) -> Optional[np.ndarray]:
+        i = int(np.searchsorted(p[:, 0], t + 1e-9)) - 1
+        return p[i, 1:] if i >= 0 else (p[0, 1:] if len(p) else None)
+
+    def close(g: NavigateGoal, outcome: str, t: float, detail: str = "") -> None:
+        g.outcome, g.ended_at, g.detail = outcome, t, detail
+        inside = p[(p[:, 0] >= g.set_at - 1e-9) & (p[:, 0] <= t + 1e-9), 1:]
+        g.time_s = t - g.set_at
+        g.path_m = float(np.linalg.norm(np.diff(inside, axis=0), axis=1).sum()) if len(inside) > 1 else 0.0
+        at = pelvis_at(t)
+        g.final_distance_m = float(ground_distance(at, g.position)) if at is not None else None
+
+    ends = {EventType.SUCCESS: "success", EventType.TIMEOUT: "timeout", EventType.FALL: "fall"}
+    for e in sorted(events, key=lambda e: e.time):
+        if e.type == EventType.GOAL_SET:
+            current = None
+            if e.detail == "navigate":
+                frame, position, radius = sent.get(e.goal_id, ("world", e.position[:2], SUCCESS_RADIUS))
+                at = pelvis_at(e.time)
+                current = NavigateGoal(e.goal_id, e.time, frame, tuple(float(v) for v in position),
+                                       (float(e.position[0]), float(e.position[1])), float(radius),
+                                       float(ground_distance(at, e.position)) if at is not None else 0.0,
+                                       float(e.value))
+                goals.append(current)
+        elif current is not None and e.goal_id == current.id and current.outcome == "open":
+            if e.type in ends:
+                close(current, ends[e.type], e.time, e.detail)
+                current.falls = int(e.type == EventType.FALL)
+            elif e.type == EventType.FAILED:
+                close(current, REPLACED if e.detail.startswith(REPLACED) else "failed", e.time, e.detail)
+    for g in goals:
+        if g.outcome == "open":
+            close(g, "open", max(end, g.set_at))
+            g.outcome, g.ended_at = "open", None
+    return goals
+
+
+def navigate_summary(goals: list[NavigateGoal], rejected: Sequence[dict] = ()) -> dict:
+    """Outcomes over a run's navigate goals, their success rate (replaced and open ones
+    not counted: their end was not the policy's), times and paths, per distance band."""
+    def rates(rows: list[NavigateGoal]) -> dict:
+        judged = [g for g in rows if g.outcome in ("success", "timeout", "fall", "failed")]
+        done = [g for g in rows if g.outcome == "success"]
+        return {"goals": len(rows), "judged": len(judged), "success": len(done),
+                "success_rate": len(done) / len(judged) if judged else None,
+                "falls": sum(g.falls for g in rows)}
+
+    done = [g for g in goals if g.outcome == "success"]
+    return {
+        **rates(goals),
+        "outcomes": {k: sum(g.outcome == k for g in goals)
+                     for k in ("success", "timeout", "fall", "replaced", "failed", "open")},
+        "time_to_success_s": _stats([g.time_s for g in done]),
+        "path_m": _stats([g.path_m for g in goals if g.outcome != "open"]),
+        "bands": {b: rates([g for g in goals if g.band == b]) for b in ("close", "middle", "far")},
+        "band_rule": f"close: under {CLOSE_M:g} m, far: over {FAR_M:g} m (from the pelvis when set)",
+        "rejected": list(rejected),
+        "list": [{**asdict(g), "band": g.band} for g in goals],
+    }
+
+
+def navigate_lines(summary: dict) -> list[str]:
+    """The per-goal report as text, one line a goal, then the totals."""
+    out = [f"{'goal':12s} {'frame':5s} {'dist m':>7s} {'limit s':>7s} {'outcome':9s} {'time s':>7s} "
+           f"{'path m':>7s} {'left m':>7s} falls"]
+    for g in summary.get("list", []):
+        out.append(f"{g['id'][:12]:12s} {g['frame']:5s} {g['distance_m']:7.2f} {g['time_limit_s']:7.2f} "
+                   f"{g['outcome']:9s} {_num(g['time_s']):>7s} {g['path_m']:7.2f} {_num(g['final_distance_m']):>7s} "
+                   f"{g['falls']:5d}")
+    rate = summary.get("success_rate")
+    out.append(f"{summary.get('success', 0)} of {summary.get('judged', 0)} judged goals reached"
+               + (f" ({rate:.0%})" if rate is not None else "") + f"; {summary.get('falls', 0)} falls; outcomes "
+               + ", ".join(f"{k} {v}" for k, v in summary.get("outcomes", {}).items() if v))
+    for r in summary.get("rejected", []):
+        out.append(f"rejected {r['id']}: {r['reason']}")
+    return out
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.2f}"

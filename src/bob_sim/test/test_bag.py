@@ -613,3 +613,25 @@ def test_bag_diff_takes_two_nodes_events_at_one_stamp_in_either_order(tmp_path, 
     assert compare(a, record("c", [walk, kick, respawn]))["/bob/events"] is None
     # One node's own two events in the other order: a different run.
     assert compare(a, record("d", [respawn, kick, walk]))["/bob/events"] is not None
+
+
+def test_a_flood_of_latched_messages_is_committed_at_a_bounded_rate(tmp_path, monkeypatch):
+    """A latched message is committed once latched_commit_s has passed since the last
+    commit, not each one: 200 selections in a burst cost a handful of commits, and the
+    last is committed by the next write after the interval."""
+    from bob_sim.bag import BagRecorder, make_typestore
+    S = make_typestore().types["std_msgs/msg/String"]
+    rec = BagRecorder(tmp_path / "bag", commit_interval_s=3600.0, commit_every=10_000, latched_commit_s=0.05)
+    rec.add_topic("/skill_select", "std_msgs/msg/String", qos="latched")
+    rec.add_topic("/chatter", "std_msgs/msg/String")
+    commits = []
+    real = rec._commit
+    monkeypatch.setattr(rec, "_commit", lambda: (commits.append(1), real()))
+    for i in range(200):
+        rec.write("/skill_select", i, S(data=str(i)))
+    assert len(commits) <= 2, len(commits)
+    import time as _t
+    _t.sleep(0.06)
+    rec.write("/chatter", 1000, S(data="x"))        # the next write after the interval commits the tail
+    assert rec._pending == 0
+    rec.close()

@@ -41,6 +41,7 @@ run:
   max_wall_s: 172800
   seed: 1
   checkpoint_every: 10
+  snapshot_every_samples: 2.0e6   # a copy of the checkpoint every 2 M samples: the learning curves (./bob bench priors)
   adversarial:
     kind: amp
     dataset: navigate

@@ -9,7 +9,11 @@ frame (2) and the distance (1). Reward, DeepMimic's:
 with v* = `speed`: 1 m/s, DeepMimic's, near the walk clip's own 1.1-1.3 m/s, so a
 policy can reach it in the walk's style instead of being pushed to jog. A goal is
 reached (`reached`, once per goal) when the pelvis is within `radius` of it; an
-episode fails when Bob is farther than `fail_distance` from his goal.
+episode fails when Bob is farther than `fail_distance` from his goal. The success
+rule and radius are bob_sim.navigation's, which the simulator judges goals by; the
+observation is `goal_observation`, which the navigate app's policy node calls too.
+An evaluation puts worlds on fixed goals (`hold_goals`: kept until the world's next
+reset, never resampled; bob_policy.navigate_eval); training never calls it.
 """
 from __future__ import annotations
 
@@ -18,15 +22,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...config import from_mapping
+from ...navigation import SUCCESS_RADIUS, reached
 from ..rotations import heading, rotate_yaw
 from . import TaskReward, task
+
+HELD = np.iinfo(np.int64).max       # steps until a held goal is replaced: never (`hold_goals`)
+
+
+def goal_observation(goal: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
+    """(N, 3): the unit direction to each goal (N, >= 2, world) in the pelvis heading
+    frame, then the horizontal distance to it; what the policy sees of its goal, in
+    training and in the navigate app (bob_policy.navigate)."""
+    delta = goal[:, :2] - root_pos[:, :2]
+    dist = np.linalg.norm(delta, axis=1)
+    local = rotate_yaw(-heading(root_quat), np.concatenate([delta, np.zeros((len(dist), 1))], axis=1))[:, :2]
+    direction = local / np.maximum(dist, 1e-6)[:, None]
+    return np.concatenate([direction, dist[:, None]], axis=1)
 
 
 @dataclass
 class NavigateConfig:
     distance: tuple = (0.0, 15.0)         # m from the pelvis, horizontal, when a goal is drawn
     resample_s: tuple = (5.0, 10.0)       # a new goal every U[a, b] s
-    radius: float = 0.5                   # m: success
+    radius: float = SUCCESS_RADIUS        # m: success (bob_sim.navigation)
     speed: float = 1.0                    # m/s: v*, the speed toward the goal that pays in full
     fail_distance: float = 20.0           # m from the goal: the episode fails
     weight: float = 0.5                   # the task's share of the reward
@@ -71,17 +89,20 @@ class NavigatePart:
     def reset(self, env, idx: np.ndarray, frames: np.ndarray) -> None:
         self._draw(env, idx)
 
+    def hold_goals(self, idx: np.ndarray, goals: np.ndarray) -> None:
+        """Worlds `idx` get these goals (world x, y, ...) and keep them, not replaced every
+        U[resample_s] s, until their next reset or call: a fixed evaluation set."""
+        self.goal[idx] = np.asarray(goals, dtype=float)[:, :2]
+        self.left[idx] = HELD
+        self.reached[idx] = False
+
     def _to_goal(self, env) -> tuple[np.ndarray, np.ndarray]:
         pos, _ = self._root(env)
         delta = self.goal - pos[:, :2]
         return delta, np.linalg.norm(delta, axis=1)
 
     def observe(self, env) -> np.ndarray:
-        delta, dist = self._to_goal(env)
-        _, quat = self._root(env)
-        local = rotate_yaw(-heading(quat), np.concatenate([delta, np.zeros((len(dist), 1))], axis=1))[:, :2]
-        direction = local / np.maximum(dist, 1e-6)[:, None]
-        return np.concatenate([direction, dist[:, None]], axis=1)
+        return goal_observation(self.goal, *self._root(env))
 
     def reward(self, env, step) -> TaskReward:
         c = self.cfg
@@ -89,7 +110,7 @@ class NavigatePart:
         direction = delta / np.maximum(dist, 1e-6)[:, None]
         toward = (step.bob["com_vel"][:, :2] * direction).sum(1)
         r_vel = np.exp(-(4.0 / c.speed ** 2) * np.maximum(c.speed - toward, 0.0) ** 2)
-        inside = dist <= c.radius
+        inside = reached(dist, c.radius)
         r_vel = np.where(inside, 1.0, r_vel)
         new = inside & ~self.reached
         self.reached |= inside
