@@ -33,7 +33,11 @@ beta mixing it reuses):
   reference is taken up again on the frame nearest Bob's pose and placed on him
   (the multi-clip source's matcher, as at a skill switch): the expert then shows
   how to go on from where Bob is. Labelled samples are kept in a buffer of the
-  latest `buffer_samples` (DAgger aggregates its data) that the updates draw from.
+  latest `buffer_samples` (DAgger aggregates its data) that the updates draw from
+  (not saved with a checkpoint: a resumed run refills it).
+- With `expert_noise` the experts act with the student's exploration noise (the
+  prior's init_std; Laskey et al. 2017, DART): the student, which PPO will run with
+  that noise, then learns how the experts recover from it, not only their clean path.
 - The critic is not trained (it keeps its initial weights): the prior's reward
   (task + style) is not the imitation reward this env pays, so values learned
   here would be wrong there.
@@ -81,6 +85,7 @@ class PriorDistillConfig:
     goal_ahead_s: tuple = (2.0, 2.0)      # the hindsight goal: the reference's root U[a, b] s ahead (or one number)
     goal_distance: Optional[tuple] = None  # [a, b] m: a goal beyond the success radius moved out to U[a, b]
     resync_s: Optional[float] = 0.5       # each world's reference re-placed on Bob this often (null: never)
+    expert_noise: bool = True             # the experts act with the student's exploration noise (DART)
     buffer_samples: float = 65536         # the labelled samples kept (DAgger's aggregate), the latest
     learning_rate: float = 1e-3
 
@@ -325,8 +330,12 @@ class PriorDistillRun:
         student = torch.from_numpy(residual_for(self.env, targets)).float()
         executed = self.distiller.act(obs, student, self.samples)
         labels = absolute_labels(self.env, self.distiller.labels.pop(), self.prior_scale)
-        expert_share = float((executed != student).any(1).float().mean())
-        return self.env.step(executed.numpy()), labels, expert_share
+        by_expert = (executed != student).any(1)
+        if self.cfg.run.prior_distill.expert_noise:
+            # The student's exploration noise (rad, at the prior's scale) in the expert's residual units.
+            std = self.model.log_std.exp() * self.prior_scale / self.env.cfg.action_scale
+            executed = torch.where(by_expert[:, None], executed + std * torch.randn_like(executed), executed)
+        return self.env.step(executed.numpy()), labels, float(by_expert.float().mean())
 
     def update(self, new: int) -> float:
         """Regress the student's mean onto the experts' targets: `epochs` x `num_minibatches`

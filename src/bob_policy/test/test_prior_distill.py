@@ -224,6 +224,26 @@ def test_a_resync_places_each_reference_on_bob_at_his_nearest_frame(distilled):
     env.reset()
 
 
+def test_the_experts_act_with_the_students_exploration_noise(distilled):
+    """expert_noise (DART): where the expert acts, the PD targets it applies lie about the
+    student's std (the prior's init_std, rad) from the label; off, on it."""
+    run, samples = distilled, distilled.samples
+    std = float(run.model.log_std.detach().exp().mean())
+    try:
+        run.samples = 0                                        # beta 1: every world's expert acts
+        for noise, low, high in ((True, 0.7 * std, 1.3 * std), (False, 0.0, 1e-6)):
+            run.cfg.run.prior_distill.expert_noise = noise
+            obs = torch.as_tensor(run.env.reset(), dtype=torch.float32)
+            with torch.no_grad():
+                (_, _, _, info), labels, share = run.step(obs, run.student_obs())
+            assert share == 1.0
+            spread = float(np.std(info["pd_targets"] - run.prior_scale * labels.double().numpy()))
+            assert low <= spread <= high, (noise, spread, std)
+    finally:
+        run.samples, run.cfg.run.prior_distill.expert_noise = samples, True
+        run.env.reset()
+
+
 def test_the_label_buffer_keeps_the_latest_labelled_samples():
     buf = LabelBuffer(5, 2, 1)
     buf.add(torch.arange(8.0).reshape(4, 2), torch.tensor([[0.0], [float("nan")], [2.0], [3.0]]))

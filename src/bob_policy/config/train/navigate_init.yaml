@@ -28,15 +28,15 @@ run:
   checkpoint_every: 10
   prior_distill:
     prior: navigate_amp.yaml  # the student's observation, actions, network and init_std are this config's
-    # stand: no specialist shipped yet (src/bob_policy/config/train/stand.yaml is training):
-    # null leaves the standing clip out; name the folder once there is one (the shipped
-    # walk acting on the standing reference falls within about 1 s, so it is no stand-in).
-    experts: {walk: walk, walk_turn_left: walk_turn_left, walk_turn_right: walk_turn_right, stand: null}
+    # A skill's expert may be null: its clip is left out (the walk is no stand-in for the
+    # stand: on the standing reference it falls after 1.8 s on average).
+    experts: {walk: walk, walk_turn_left: walk_turn_left, walk_turn_right: walk_turn_right, stand: stand}
     beta: [1.0, 0.0]          # P(the expert's action is executed), annealed ...
     beta_samples: 5.0e5       # ... over the first half; the student acts alone after it
     goal_ahead_s: [1.0, 7.0]  # the goal: where the reference's root is U[1, 7] s ahead (per world and
                               # selection): a turn's goal then lies 23-164 deg to its side, a prior's anywhere
     goal_distance: [0.5, 15.0]  # moved out along its direction to U[0.5, 15] m: the prior's goals lie within 15 m
     resync_s: 0.5             # the reference re-placed on Bob's pose this often: labels the student can learn
+    expert_noise: true        # the experts act with the student's noise (0.08 rad): recoveries to learn from
     buffer_samples: 65536     # the latest labelled samples, the updates' data
     learning_rate: 1.0e-3
