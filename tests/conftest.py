@@ -11,8 +11,8 @@ import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
 
-from bob_sim.apps import NodeSpec
-from bob_sim.runner import executable
+from bob_sim.apps.definitions import NodeSpec
+from bob_sim.apps.runner import executable
 
 
 @pytest.fixture(autouse=True)

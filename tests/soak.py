@@ -69,9 +69,9 @@ def _rss_mib(pid: int) -> float | None:
 
 def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_per_s: float = 60.0,
              goals_per_s: float = 10.0, record_queue: int = 1000) -> dict:
-    from bob_sim.bag import bag_summary, read_bag
-    from bob_sim.evaluate import evaluate_bag
-    from bob_sim.runner import run_app
+    from bob_sim.bags.bag import bag_summary, read_bag
+    from bob_sim.evaluation.evaluate import evaluate_bag
+    from bob_sim.apps.runner import run_app
 
     out.mkdir(parents=True, exist_ok=True)
     script = out / "flood.yaml"

@@ -16,11 +16,12 @@ import pytest
 import yaml
 from bob_interfaces.msg import BobState, TaskEvent, TaskGoal
 
-from bob_description.ros_tf import stamp_to_sec
-from bob_sim import demo, topics
-from bob_sim.bag import read_bag
-from bob_sim.bag_view import bag_frames
+from bob_description.ros.tf import stamp_to_sec
+from bob_sim.apps import demo
+from bob_sim.bags.bag import read_bag
+from bob_sim.bags.bag_view import bag_frames
 from bob_sim.envs.rotations import heading
+from bob_sim.nodes import topics
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 6.0
@@ -34,7 +35,7 @@ SCRIPT = {"actions": [
 
 @pytest.fixture(scope="module")
 def navigate_policy(tmp_path_factory):
-    from bob_policy.training import main as train
+    from bob_policy.training.train import main as train
     out = tmp_path_factory.mktemp("navigate_policy")
     assert train([str(ROOT / "src/bob_policy/config/train/navigate_amp.yaml"), "--max-samples", "0",
                   "--num-envs", "1", "--out", str(out)]) in (0, None)
@@ -167,6 +168,6 @@ def test_eval_bag_reports_each_goal(run):
     assert nav["judged"] == 3 and nav["success"] == 1 and nav["falls"] == 1
     assert {r["id"] for r in nav["rejected"]} == {"nan", "off_floor"}
     assert (out / "navigate.png").stat().st_size > 10_000
-    from bob_sim.timeline import navigate_lines
+    from bob_sim.evaluation.timeline import navigate_lines
     lines = navigate_lines(nav)
     assert lines[1].split()[:5] == ["feet", "bob", "0.00", "5.00", "success"]

@@ -3,10 +3,10 @@ is evaluated and drawn from the bag alone."""
 import numpy as np
 import pytest
 
-from bob_sim.bag import bag_summary, read_bag
-from bob_sim.bag_view import render_bag
-from bob_sim.evaluate import evaluate_bag
-from bob_sim.runner import run_app
+from bob_sim.apps.runner import run_app
+from bob_sim.bags.bag import bag_summary, read_bag
+from bob_sim.bags.bag_view import render_bag
+from bob_sim.evaluation.evaluate import evaluate_bag
 
 DURATION = 2.0
 STEPS = int(DURATION * 30)

@@ -2,7 +2,7 @@
 walk, kick and punch in full physics) runs twice on a script with selections by name and
 one-hot, goals on the reference and one for now (Bob falls once and is put back on his
 feet on the way: a respawn and the switch it brings share a stamp);
-the two bags hold the same run, message for message on every topic (bob_sim.bag_diff).
+the two bags hold the same run, message for message on every topic (bob_sim.bags.bag_diff).
 Each pair of messages whose order topics do not keep (a skill change's reference and the
 command after it, a goal and the script's StepDone, a selection and the state it was
 sent on, a goal and the first state the simulator watches it in) once made such runs
@@ -11,9 +11,9 @@ tests/test_sim_node_loop.py and the EarlyInputs test in bob_policy pin each fix.
 import yaml
 from bob_interfaces.msg import TaskEvent
 
-from bob_sim.bag import read_bag
-from bob_sim.bag_diff import compare
-from bob_sim.runner import run_app
+from bob_sim.apps.runner import run_app
+from bob_sim.bags.bag import read_bag
+from bob_sim.bags.bag_diff import compare
 
 SCRIPT = {"actions": [
     {"at": 1.0, "select": "spinkick"},

@@ -15,16 +15,16 @@ import yaml
 from bob_interfaces.msg import BobState, ReferenceMotion, SkillSelect, TaskEvent, TaskGoal
 
 from bob_description.model import load_bob
-from bob_description.ros_tf import stamp_to_sec
+from bob_description.ros.tf import stamp_to_sec
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
-from bob_sim import topics
-from bob_sim.bag import bag_summary, read_bag
+from bob_sim.apps.runner import run_app
+from bob_sim.bags.bag import bag_summary, read_bag
+from bob_sim.core.placement import Placement
+from bob_sim.core.strike_points import next_strike
 from bob_sim.envs.reference import ReferenceTrack
-from bob_sim.evaluate import evaluate_bag, write_report
-from bob_sim.placement import Placement
-from bob_sim.runner import run_app
-from bob_sim.strike_points import next_strike
+from bob_sim.evaluation.evaluate import evaluate_bag, write_report
+from bob_sim.nodes import topics
 
 DURATION = 14.0
 

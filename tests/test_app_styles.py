@@ -16,15 +16,16 @@ import pytest
 import yaml
 
 from bob_description.model import load_bob
-from bob_description.ros_tf import stamp_to_sec
-from bob_policy.library import policies_dir
-from bob_sim import demo, topics
-from bob_sim.bag import read_bag
-from bob_sim.bag_view import _compose, _tf_matrix
+from bob_description.ros.tf import stamp_to_sec
+from bob_policy.checkpoints.library import policies_dir
+from bob_sim.apps import demo
+from bob_sim.apps.runner import run_app
+from bob_sim.bags.bag import read_bag
+from bob_sim.bags.bag_view import _compose, _tf_matrix
 from bob_sim.envs.multi_clip import MultiClipReference, SelectorConfig
 from bob_sim.envs.rotations import heading
-from bob_sim.ros_convert import body_rows
-from bob_sim.runner import run_app
+from bob_sim.nodes import topics
+from bob_sim.nodes.ros_convert import body_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 DT = 1.0 / 30.0
@@ -41,7 +42,7 @@ DURATION = 5.0
 
 @pytest.fixture(scope="module")
 def styles_policy(tmp_path_factory):
-    from bob_policy.training import main as train
+    from bob_policy.training.train import main as train
     out = tmp_path_factory.mktemp("styles_policy")
     assert train([str(ROOT / "src/bob_policy/config/train/walk_styles.yaml"), "--init", str(policies_dir() / "walk"),
                   "--max-samples", "0", "--num-envs", "1", "--out", str(out)]) in (0, None)

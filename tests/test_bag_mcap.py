@@ -12,11 +12,12 @@ import shutil
 import numpy as np
 import pytest
 
-from bob_sim import bag_cli, bag_diff, topics
-from bob_sim.bag import BagError, bag_summary, read_bag
-from bob_sim.bag_view import bag_frames, render_bag
-from bob_sim.evaluate import evaluate_bag
-from bob_sim.runner import run_app
+from bob_sim.apps.runner import run_app
+from bob_sim.bags import bag_cli, bag_diff
+from bob_sim.bags.bag import BagError, bag_summary, read_bag
+from bob_sim.bags.bag_view import bag_frames, render_bag
+from bob_sim.evaluation.evaluate import evaluate_bag
+from bob_sim.nodes import topics
 
 DURATION = "1.0"
 

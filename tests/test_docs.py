@@ -3,7 +3,7 @@
 - every `./bob VERB` they name is a verb of tools/bob_cli.py (and `./bob bench X` a bench);
 - every repository path they name (`src/...`, `tools/...`, `docs/...` in code or links),
   every package path (`bob_sim/envs/...`), message (`bob_interfaces/msg/X`) and Python
-  name (`bob_policy.policy_node.EarlyInputs`) exists, and every link's #anchor is a heading;
+  name (`bob_policy.nodes.policy_node.EarlyInputs`) exists, and every link's #anchor is a heading;
 - every shipped policy in src/bob_policy/policies/ has its row in docs/policies.md;
 - every experiment note is linked from a topic page; the README stays short.
 """
@@ -211,5 +211,5 @@ def test_the_path_check_tells_a_real_path_from_a_made_up_one():
     assert _exists("src/bob_sim/launch/app_APP.launch.py")
     assert not _exists("src/bob_policy/policies/NAME/weights.pt")
     assert _package_path("bob_interfaces/msg/TaskGoal") == "src/bob_interfaces/msg/TaskGoal.msg"
-    assert _python_name_ok("bob_policy.policy_node.EarlyInputs")
-    assert not _python_name_ok("bob_policy.policy_node.LateInputs")
+    assert _python_name_ok("bob_policy.nodes.policy_node.EarlyInputs")
+    assert not _python_name_ok("bob_policy.nodes.policy_node.LateInputs")

@@ -30,11 +30,11 @@ from bob_interfaces.srv import ResetSim
 from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
 
-from bob_description.ros_tf import stamp_to_sec
-from bob_sim import topics
-from bob_sim.bag import bag_summary, read_bag
-from bob_sim.evaluate import evaluate_bag, write_report
-from bob_sim.runner import run_app
+from bob_description.ros.tf import stamp_to_sec
+from bob_sim.apps.runner import run_app
+from bob_sim.bags.bag import bag_summary, read_bag
+from bob_sim.evaluation.evaluate import evaluate_bag, write_report
+from bob_sim.nodes import topics
 from test_sim_node_bad_input import Graph
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -313,7 +313,7 @@ def test_a_recorder_behind_in_real_time_counts_and_says_the_states_it_missed(ros
 def test_the_run_clock_lays_episodes_end_to_end_and_places_each_message_in_its_own():
     """ROS-free: a reset (episode 1 -> 2, clock from 0) and a restarted simulator (episode 1
     again), each message placed by its stamp and when it came."""
-    from bob_sim.timeline import RunClock
+    from bob_sim.evaluation.timeline import RunClock
     dt, states, recv = 1 / 30, [], 0
     for episode, steps in ((1, 90), (2, 30), (1, 60)):          # 3 s, then 1 s, then 2 s
         for k in range(steps + 1):

@@ -4,8 +4,8 @@ import signal
 
 from bob_interfaces.msg import TaskEvent
 
-from bob_sim import topics
-from bob_sim.bag import read_bag
+from bob_sim.bags.bag import read_bag
+from bob_sim.nodes import topics
 
 
 def test_sigterm_closes_the_bag_with_every_message_in_it(ros, start_node, tmp_path):

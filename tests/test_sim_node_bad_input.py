@@ -5,7 +5,7 @@ import pytest
 from bob_interfaces.msg import BobState, JointCommand, TaskEvent, TaskGoal
 from bob_interfaces.srv import ResetSim
 
-from bob_sim import topics
+from bob_sim.nodes import topics
 
 
 class Graph:

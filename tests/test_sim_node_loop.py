@@ -7,7 +7,7 @@ import numpy as np
 from bob_interfaces.msg import BobState, JointCommand, ReferenceMotion, StepDone, TaskEvent
 from bob_interfaces.srv import ResetSim
 
-from bob_sim import topics
+from bob_sim.nodes import topics
 
 
 def test_a_respawn_reference_puts_bob_on_it_and_sends_the_state_again(ros, start_node):

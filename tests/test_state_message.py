@@ -8,9 +8,9 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from bob_interfaces.msg import BobState
-from bob_policy.policy_node import observation
-from bob_sim.ros_convert import StateMessages, body_rows
-from bob_sim.simulator import BobSimulator
+from bob_policy.nodes.policy_node import observation
+from bob_sim.core.simulator import BobSimulator
+from bob_sim.nodes.ros_convert import StateMessages, body_rows
 
 
 @pytest.fixture(scope="module")

@@ -15,8 +15,8 @@ import time
 
 import pytest
 
-from bob_sim.apps import APPS
-from bob_sim.runner import run_app
+from bob_sim.apps.definitions import APPS
+from bob_sim.apps.runner import run_app
 from bob_viewer.browser import PageReader, wait_for_http
 
 
@@ -77,7 +77,7 @@ def test_a_bag_plays_in_the_page_with_a_time_slider(run_with_viewer):
 
 
 def test_view_live_says_why_a_bag_cannot_be_played(tmp_path):
-    out = subprocess.run(["python", "-m", "bob_sim.bag_view", str(tmp_path / "nothing"), "--live"],
+    out = subprocess.run(["python", "-m", "bob_sim.bags.bag_view", str(tmp_path / "nothing"), "--live"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 1 and "no bag at" in out.stderr
 

@@ -9,8 +9,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bob_description.kinematics import UrdfKinematics
-from bob_sim.bag import make_typestore
-from bob_sim.bag_view import update_markers
+from bob_sim.bags.bag import make_typestore
+from bob_sim.bags.bag_view import update_markers
 from bob_viewer.config import ViewerConfig, load_config
 from bob_viewer.page import EVENT_NAMES, floor_point, parse_position
 from bob_viewer.scene import HIDDEN, TfTree, marker_shape, place, robot_batches, root_link

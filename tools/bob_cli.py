@@ -9,30 +9,30 @@ import importlib
 import sys
 
 VERBS = {
-    "demo": ("bob_sim.demo", "an app headless, scripted (strike; --app playback|styles|navigate): bag, report, video"),
-    "launch": ("bob_sim.runner", "run an app's nodes (what `ros2 launch bob_sim app_<APP>.launch.py` runs)"),
-    "view": ("bob_sim.bag_view", "draw a bag as RViz would (video and pictures; --live: in the browser)"),
+    "demo": ("bob_sim.apps.demo", "an app headless, scripted (strike; --app playback|styles|navigate): bag, report, video"),
+    "launch": ("bob_sim.apps.runner", "run an app's nodes (what `ros2 launch bob_sim app_<APP>.launch.py` runs)"),
+    "view": ("bob_sim.bags.bag_view", "draw a bag as RViz would (video and pictures; --live: in the browser)"),
     "check-viewer": ("bob_viewer.check", "the live viewer in headless Chromium: Bob drawn, controls, timings"),
-    "eval-bag": ("bob_sim.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
-    "bag-info": ("bob_sim.bag_cli", "topics, types, counts and duration of a bag"),
-    "bag-diff": ("bob_sim.bag_diff", "do two bags hold the same run? (lock-step runs repeat exactly)"),
+    "eval-bag": ("bob_sim.evaluation.evaluate_cli", "measure a recorded run from its bag (JSON + plot)"),
+    "bag-info": ("bob_sim.bags.bag_cli", "topics, types, counts and duration of a bag"),
+    "bag-diff": ("bob_sim.bags.bag_diff", "do two bags hold the same run? (lock-step runs repeat exactly)"),
     "bench": (None, "benchmarks: `bench sim` (physics, node lock-step rate), `bench app` (the strike app's loop), "
                     "`bench retarget`, `bench train`, `bench priors` (AMP against APP, issue 18's Table 1)"),
-    "train": ("bob_policy.training", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),
-    "eval": ("bob_policy.evaluation", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
-    "strike-check": ("bob_policy.strike_check", "how much of a strike task's targets the clip alone hits, per distance"),
-    "eval-switches": ("bob_policy.switch_eval", "the policy set's skill switches and strikes in full physics (JSON)"),
-    "eval-styles": ("bob_policy.styles_eval", "a multi-skill policy: per skill, per switch, recognition (JSON + plot)"),
-    "eval-navigate": ("bob_policy.navigate_eval", "a navigate policy on fixed goals: success, falls, stops (JSON + plot)"),
-    "clips": ("bob_retarget.cli", "list the shipped clips; import DeepMimic motions"),
-    "retarget": ("bob_retarget.retarget_cli", "BVH motion capture to Bob clips, with a quality report and a picture each"),
+    "train": ("bob_policy.training.train", "train a policy from a config (PPO; checkpoints, TensorBoard, --resume)"),
+    "eval": ("bob_policy.evaluation.policy_eval", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
+    "strike-check": ("bob_policy.evaluation.strike_check", "how much of a strike task's targets the clip alone hits, per distance"),
+    "eval-switches": ("bob_policy.evaluation.switch_eval", "the policy set's skill switches and strikes in full physics (JSON)"),
+    "eval-styles": ("bob_policy.evaluation.styles_eval", "a multi-skill policy: per skill, per switch, recognition (JSON + plot)"),
+    "eval-navigate": ("bob_policy.evaluation.navigate_eval", "a navigate policy on fixed goals: success, falls, stops (JSON + plot)"),
+    "clips": ("bob_retarget.cli.clips_cli", "list the shipped clips; import DeepMimic motions"),
+    "retarget": ("bob_retarget.cli.retarget_cli", "BVH motion capture to Bob clips, with a quality report and a picture each"),
     "description": ("bob_description.generate", "regenerate or check Bob's URDF and MJCF from his spec"),
 }
 
 
 # `./bob bench TARGET`: each benchmark lives with the code it measures.
-BENCHES = {"sim": "bob_sim.bench", "app": "bob_sim.bench_app", "retarget": "bob_retarget.bench",
-           "train": "bob_policy.bench", "priors": "bob_policy.bench_priors"}
+BENCHES = {"sim": "bob_sim.bench.sim", "app": "bob_sim.bench.app", "retarget": "bob_retarget.cli.bench",
+           "train": "bob_policy.training.bench", "priors": "bob_policy.evaluation.bench_priors"}
 
 
 def usage() -> str:

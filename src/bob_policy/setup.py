@@ -31,5 +31,6 @@ setup(
     maintainer_email="bob-maintainers@example.com",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": ["policy_node = bob_policy.policy_node:main"]},
+    entry_points={"console_scripts": ["policy_node = bob_policy.nodes.policy_node:main",
+                                      "app_plan = bob_policy.nodes.app_plan:main"]},
 )

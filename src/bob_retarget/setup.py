@@ -31,5 +31,5 @@ setup(
     maintainer_email="bob-maintainers@example.com",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": ["retarget_node = bob_retarget.retarget_node:main"]},
+    entry_points={"console_scripts": ["retarget_node = bob_retarget.nodes.retarget_node:main"]},
 )

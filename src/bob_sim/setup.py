@@ -31,6 +31,6 @@ setup(
     maintainer_email="bob-maintainers@example.com",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
-    entry_points={"console_scripts": ["sim_node = bob_sim.sim_node:main", "recorder_node = bob_sim.recorder_node:main",
-                                      "script_node = bob_sim.script_node:main"]},
+    entry_points={"console_scripts": ["sim_node = bob_sim.nodes.sim_node:main", "recorder_node = bob_sim.nodes.recorder_node:main",
+                                      "script_node = bob_sim.nodes.script_node:main"]},
 )

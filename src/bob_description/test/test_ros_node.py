@@ -3,7 +3,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from bob_description.ros_node import make_executor
+from bob_description.ros.node import make_executor
 
 
 @pytest.fixture

@@ -81,7 +81,7 @@ def test_the_style_reward_is_one_for_the_dataset_and_zero_for_the_policy():
 
 def _prior_config(tmp_path, kind, experts=None):
     import yaml
-    from bob_policy.training import TrainConfig
+    from bob_policy.training.train import TrainConfig
     skills = tmp_path / "walks.yaml"
     skills.write_text("skills:\n  - {name: walk, clip: deepmimic/walk}\n  - {name: jog, clip: deepmimic/jog}\n")
     adversarial = {"kind": kind, "dataset": str(skills), "discriminator": {"hidden": [32, 32], "minibatch": 64}}
@@ -101,8 +101,8 @@ def _prior_config(tmp_path, kind, experts=None):
 
 
 def test_an_amp_run_trains_its_discriminator_and_keeps_it_in_the_checkpoint(tmp_path):
-    from bob_policy.checkpoint import CheckpointError, read_meta
-    from bob_policy.training import Trainer
+    from bob_policy.checkpoints.checkpoint import CheckpointError, read_meta
+    from bob_policy.training.train import Trainer
     cfg = _prior_config(tmp_path, "amp")
     trainer = Trainer(cfg, tmp_path / "run")
     # No reference: Bob's own state and the goal, nothing of a clip's phase or pose.
@@ -133,6 +133,6 @@ def test_app_pairs_are_recorded_from_the_specialists_with_the_learners_noise(tmp
     # (0.3 action units at the walk's 0.2 rad a unit).
     np.testing.assert_array_equal(noisy[:4, :-n], quiet[:4, :-n])
     assert 0.03 < float((noisy[:4, -n:] - quiet[:4, -n:]).std()) < 0.12
-    from bob_policy.training import Trainer
+    from bob_policy.training.train import Trainer
     with pytest.raises(ValueError, match="no specialist"):
         Trainer(_prior_config(tmp_path, "app", experts={"walk": "walk"}), tmp_path / "app")

@@ -4,12 +4,12 @@ from pathlib import Path
 
 import pytest
 
-from bob_policy.checkpoint import HISTORY, META, CheckpointError, read_history, read_meta
-from bob_policy.training import TrainConfig, Trainer
+from bob_policy.checkpoints.checkpoint import HISTORY, META, CheckpointError, read_history, read_meta
+from bob_policy.training.train import TrainConfig, Trainer
 from test_training import tiny_run as run  # noqa: F401  (the same tiny training run: 2 iterations)
 
 SHIPPED = Path(__file__).resolve().parents[1] / "policies"
-MIGRATE = ("python -c \"from bob_policy.checkpoint import read_meta, write_meta; "
+MIGRATE = ("python -c \"from bob_policy.checkpoints.checkpoint import read_meta, write_meta; "
            "write_meta('{0}', read_meta('{0}'))\"")
 
 

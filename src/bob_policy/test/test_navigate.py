@@ -1,4 +1,4 @@
-"""The navigate app's policy side (bob_policy.navigate): the policy node sees exactly what
+"""The navigate app's policy side (bob_policy.skills.navigate): the policy node sees exactly what
 the training env shows a navigate policy and sends the env's PD targets; a folder that
 is not a complete navigate policy is refused at load with the reason; which goal the
 policy is shown; when a fallen Bob is put back on his feet.
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 import yaml
 
-from bob_policy.checkpoint import read_meta, write_meta
-from bob_policy.navigate import (SHIPPED, FallRecovery, GoalInView, NavigateController, NavigateError,
+from bob_policy.checkpoints.checkpoint import read_meta, write_meta
+from bob_policy.skills.navigate import (SHIPPED, FallRecovery, GoalInView, NavigateController, NavigateError,
                                  check_navigate_policy, resolve_navigate)
 from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 from bob_sim.envs.rotations import heading
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[3]
 
 @pytest.fixture(scope="module")
 def navigate_policy(tmp_path_factory):
-    from bob_policy.training import main as train
+    from bob_policy.training.train import main as train
     out = tmp_path_factory.mktemp("navigate_policy")
     assert train([str(ROOT / "src/bob_policy/config/train/navigate_amp.yaml"), "--max-samples", "0",
                   "--num-envs", "1", "--out", str(out)]) in (0, None)
@@ -45,9 +45,9 @@ def _copy(folder: Path, tmp_path: Path, edit=None) -> Path:
 def test_the_node_sees_and_acts_as_the_training_env(navigate_policy):
     """The policy node's own path: a BobState of the env's state (what the simulator
     publishes), the node's `observation`, the controller's observation and targets."""
-    from bob_policy.policy_node import observation
-    from bob_sim.ros_convert import state_msg
-    from bob_sim.simulator import SimState
+    from bob_policy.nodes.policy_node import observation
+    from bob_sim.nodes.ros_convert import state_msg
+    from bob_sim.core.simulator import SimState
 
     policy = check_navigate_policy(navigate_policy)
     node = NavigateController(policy)
@@ -149,7 +149,7 @@ def test_an_incomplete_or_corrupt_policy_is_refused_at_load_with_the_reason(navi
 
 
 def test_the_app_refuses_a_policy_before_any_node_starts_and_says_how_to_pass_one(navigate_policy, tmp_path):
-    from bob_sim.apps import APPS
+    from bob_sim.apps.definitions import APPS
     app = APPS["navigate"]
     nodes = {n.name: n for n in app.nodes({"policy": str(navigate_policy), "record": str(tmp_path / "bag")})}
     assert nodes["bob_policy"].parameters["controller"] == "navigate"

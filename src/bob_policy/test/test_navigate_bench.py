@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bob_policy.bench_priors import main as bench_main
-from bob_policy.checkpoint import keep_snapshot, read_meta, snapshots
-from bob_policy.navigate_eval import GoalSet, evaluate_navigate, main as eval_main
-from bob_policy.training import TrainConfig, main as train
+from bob_policy.checkpoints.checkpoint import keep_snapshot, read_meta, snapshots
+from bob_policy.evaluation.bench_priors import main as bench_main
+from bob_policy.evaluation.navigate_eval import GoalSet, evaluate_navigate, main as eval_main
+from bob_policy.training.train import TrainConfig, main as train
 from bob_sim.envs.imitation import ImitationEnv
 from test_strike_prior import CONFIGS, TINY      # the tiny-run settings of the adversarial priors' tests
 

@@ -12,10 +12,10 @@ import pytest
 import torch
 import yaml
 
-from bob_policy.checkpoint import CheckpointError, read_meta
-from bob_policy.prior_distill import HindsightGoals, LabelBuffer, PriorDistillRun, absolute_labels, resync
+from bob_policy.checkpoints.checkpoint import CheckpointError, read_meta
 from bob_policy.ppo.networks import ActorCritic
-from bob_policy.training import TrainConfig, Trainer, main
+from bob_policy.training.prior_distill import HindsightGoals, LabelBuffer, PriorDistillRun, absolute_labels, resync
+from bob_policy.training.train import TrainConfig, Trainer, main
 from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
 from bob_sim.envs.rotations import heading, rotate_yaw
 

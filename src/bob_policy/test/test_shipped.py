@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bob_policy.policy import LoadedPolicy, policy_env_config
-from bob_policy.checkpoint import read_meta
-from bob_policy.training import TrainConfig
+from bob_policy.checkpoints.checkpoint import read_meta
+from bob_policy.checkpoints.policy import LoadedPolicy, policy_env_config
+from bob_policy.training.train import TrainConfig
 from bob_sim.envs.imitation import ImitationEnv
 
 PACKAGE = Path(__file__).resolve().parent.parent

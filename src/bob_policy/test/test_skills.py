@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 import yaml
 
-from bob_policy.skill_controllers import PolicySkill, load_skills
-from bob_policy.skill_loop import SkillLoop
-from bob_policy.policy_sets import PolicySet, PolicySetError, SkillSpec, load_policy_set, resolve_skill
-from bob_policy.skills import SelectionError, SkillState, StrikeInput, parse_selection
+from bob_policy.skills.manager import SelectionError, SkillState, StrikeInput, parse_selection
+from bob_policy.skills.policy_sets import PolicySet, PolicySetError, SkillSpec, load_policy_set, resolve_skill
+from bob_policy.skills.skill_controllers import PolicySkill, load_skills
+from bob_policy.skills.skill_loop import SkillLoop
+from bob_sim.core.placement import Placement
+from bob_sim.core.strike_points import next_strike
+from bob_sim.core.tasks import EventType
 from bob_sim.envs.rotations import heading
-from bob_sim.placement import Placement
-from bob_sim.strike_points import next_strike
-from bob_sim.tasks import EventType
 
 DT = 1.0 / 30.0
 
@@ -226,9 +226,9 @@ def test_a_fallen_bob_is_put_back_on_his_feet_and_walks_on():
 def strike_policy(tmp_path_factory):
     import torch
 
-    from bob_policy.checkpoint import save_checkpoint
+    from bob_policy.checkpoints.checkpoint import save_checkpoint
     from bob_policy.ppo.networks import ActorCritic
-    from bob_policy.training import TrainConfig, policy_metadata
+    from bob_policy.training.train import TrainConfig, policy_metadata
     from bob_sim.envs.imitation import ImitationEnv
 
     root = tmp_path_factory.mktemp("strike_policy")
@@ -458,7 +458,7 @@ def test_a_walk_that_drifts_off_its_reference_has_it_placed_on_him_again_phase_k
 
 
 def test_the_switch_evaluation_counts_each_switch_and_strike(tmp_path):
-    from bob_policy.switch_eval import evaluate_switches
+    from bob_policy.evaluation.switch_eval import evaluate_switches
     path = tmp_path / "stand_ins.yaml"
     path.write_text(yaml.safe_dump({**STAND_INS, "skills": STAND_INS["skills"][:2]}))
     r = evaluate_switches(str(path), strikes=2, walk_s=1.0, seed=1, log=lambda _: None)
@@ -474,7 +474,7 @@ def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_
     """The policy node's EarlyInputs: a selection (stamped with the state it was sent on)
     or a goal for now (stamped 1 us after it) applies to the state after that one,
     whether it reached the policy node before that state or after."""
-    from bob_policy.policy_node import EarlyInputs
+    from bob_policy.nodes.policy_node import EarlyInputs
 
     def applied_on(sent_on, arrives_after):
         """The state (index) an input sent on state `sent_on` applies to, arriving after
@@ -513,8 +513,8 @@ def test_an_input_that_comes_before_the_state_it_was_sent_on_applies_after_that_
 
 
 def test_a_state_waits_for_the_goal_it_names_and_for_the_end_of_the_goal_it_no_longer_names(monkeypatch):
-    from bob_policy import policy_node
-    from bob_policy.policy_node import TaskSync
+    from bob_policy.nodes import policy_node
+    from bob_policy.nodes.policy_node import TaskSync
     clock = [100.0]
     monkeypatch.setattr(policy_node.time, "monotonic", lambda: clock[0])
     sync = TaskSync()

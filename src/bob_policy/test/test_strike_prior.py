@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from bob_policy.adversarial.features import state_size
-from bob_policy.checkpoint import read_history, read_meta
-from bob_policy.training import TrainConfig, main
+from bob_policy.checkpoints.checkpoint import read_history, read_meta
+from bob_policy.training.train import TrainConfig, main
 from bob_sim.envs.imitation import ImitationEnv
 from bob_sim.envs.multi_clip import SkillSet
 
@@ -74,8 +74,8 @@ def test_strike_app_trains_with_the_punch_specialist(tmp_path):
 
 def test_the_punch_specialist_is_recorded_in_its_strike_env_until_each_episode_ends():
     from bob_policy.adversarial.dataset import record_policy_pairs
-    from bob_policy.library import resolve_policy
-    from bob_policy.policy import policy_env_config
+    from bob_policy.checkpoints.library import resolve_policy
+    from bob_policy.checkpoints.policy import policy_env_config
     pairs = record_policy_pairs("punch_strike", noise=0.4, episodes=4, seconds=4.0, nthread=1)
     assert pairs.shape[1] == state_size(28) + 28 and np.all(np.isfinite(pairs))
     # The punch is one-shot (2.1 s): a world's episode ends at the clip's end, and its

@@ -13,21 +13,21 @@ import pytest
 import yaml
 
 from bob_description.model import load_bob
-from bob_policy.checkpoint import read_meta
-from bob_policy.library import policies_dir
-from bob_policy.recognition import ClipRecognizer
-from bob_policy.skills import SkillManager, SkillState
-from bob_policy.styles import StylesConfig, StylesError, check_skill_set, load_styles, start_clip
-from bob_policy.styles_eval import StylesEvalConfig, evaluate_styles, recognition
+from bob_policy.checkpoints.checkpoint import read_meta
+from bob_policy.checkpoints.library import policies_dir
+from bob_policy.evaluation.recognition import ClipRecognizer
+from bob_policy.evaluation.styles_eval import StylesEvalConfig, evaluate_styles, recognition
+from bob_policy.skills.manager import SkillManager, SkillState
+from bob_policy.skills.styles import StylesConfig, StylesError, check_skill_set, load_styles, start_clip
+from bob_retarget.clip import load_clip
+from bob_retarget.library import resolve_clip
+from bob_sim.core.placement import Placement
+from bob_sim.core.simulator import BobSimulator
+from bob_sim.core.tasks import EventType
 from bob_sim.envs.imitation import ImitationEnv
 from bob_sim.envs.matching import local_bodies
 from bob_sim.envs.multi_clip import SkillSet
 from bob_sim.envs.rotations import heading
-from bob_sim.placement import Placement
-from bob_sim.simulator import BobSimulator
-from bob_sim.tasks import EventType
-from bob_retarget.clip import load_clip
-from bob_retarget.library import resolve_clip
 
 DT = 1.0 / 30.0
 SKILLS = ["walk", "zombie_walk", "stealthy_walk"]
@@ -37,7 +37,7 @@ CONFIG = "src/bob_policy/config/train/walk_styles.yaml"
 @pytest.fixture(scope="module")
 def styles_policy(tmp_path_factory):
     from pathlib import Path
-    from bob_policy.training import main as train
+    from bob_policy.training.train import main as train
     out = tmp_path_factory.mktemp("styles_policy")
     config = Path(__file__).resolve().parents[3] / CONFIG
     assert train([str(config), "--init", str(policies_dir() / "walk"), "--max-samples", "0", "--num-envs", "1",
@@ -62,7 +62,7 @@ def _state(env, w: int, step: int = 0, episode: int = 1, placement: Placement = 
 
 
 def _env(folder, n: int, seed: int = 2) -> ImitationEnv:
-    from bob_policy.policy import policy_env_config
+    from bob_policy.checkpoints.policy import policy_env_config
     return ImitationEnv(policy_env_config(read_meta(folder), num_envs=n, episode_start_s=100, episode_end_s=100,
                                           seed=seed))
 
@@ -242,7 +242,7 @@ def test_acrobatics_in_the_app_a_flip_is_left_only_once_it_has_landed(tmp_path):
     flip's entry frames; a selection made mid-flip waits for the flip's cycle to end,
     as training's change does (MultiClipReference with leave: cycle_end)."""
     from pathlib import Path
-    from bob_policy.training import main as train
+    from bob_policy.training.train import main as train
     config = Path(__file__).resolve().parents[3] / "src/bob_policy/config/train/acrobatics.yaml"
     assert train([str(config), "--max-samples", "0", "--num-envs", "1", "--out", str(tmp_path)]) in (0, None)
     folder = tmp_path / "latest"

@@ -7,11 +7,11 @@ import pytest
 import torch
 import yaml
 
-from bob_policy.checkpoint import CheckpointError, check_compatible, load_into, read_meta
-from bob_policy.evaluation import evaluate
-from bob_policy.policy import LoadedPolicy
+from bob_policy.checkpoints.checkpoint import CheckpointError, check_compatible, load_into, read_meta
+from bob_policy.checkpoints.policy import LoadedPolicy
+from bob_policy.evaluation.policy_eval import evaluate
 from bob_policy.ppo.networks import ActorCritic, Normalizer
-from bob_policy.training import TrainConfig, Trainer
+from bob_policy.training.train import TrainConfig, Trainer
 
 
 @pytest.fixture(scope="module")
@@ -152,7 +152,7 @@ def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
 
 def test_a_strike_policy_warm_started_from_imitation_acts_like_it(tiny_run, tmp_path):
     _, out = tiny_run
-    from bob_policy.checkpoint import warm_start
+    from bob_policy.checkpoints.checkpoint import warm_start
     meta = read_meta(out / "latest")
     n, joints = meta["observation"]["size"], meta["action"]["joint_names"]
     source = ActorCritic(n, 28, (32, 32), (32, 32))
@@ -173,8 +173,8 @@ def test_a_strike_policy_warm_started_from_imitation_acts_like_it(tiny_run, tmp_
 def test_a_strike_evaluation_counts_every_target_once(tmp_path):
     """Looping clip: one target per kick, so 2.6 s episodes resolve one to three
     targets each, every one a hit or a miss."""
-    from bob_policy.checkpoint import save_checkpoint
-    from bob_policy.training import policy_metadata
+    from bob_policy.checkpoints.checkpoint import save_checkpoint
+    from bob_policy.training.train import policy_metadata
     from bob_sim.envs.imitation import ImitationEnv
     config = tmp_path / "strike.yaml"
     config.write_text(yaml.safe_dump({
@@ -206,7 +206,7 @@ def test_a_strike_evaluation_counts_every_target_once(tmp_path):
 def test_handover_states_are_the_policys_own_and_train_a_follower(tiny_run, tmp_path, capsys):
     """A transition source that is a policy: its rollout states on the given frames,
     recorded by the trainer, become the follower's episode starts."""
-    from bob_policy.handover import record_handover_states
+    from bob_policy.training.handover import record_handover_states
     from bob_sim.envs.transitions import TransitionSource
     _, out = tiny_run
     states = record_handover_states(TransitionSource(policy=str(out / "latest"), frames=(0, 10), seconds=1.0),
@@ -240,9 +240,9 @@ def test_a_source_is_recorded_as_the_app_starts_it(tiny_run, tmp_path, monkeypat
     """The punch always begins with a switch in the app: its recording episodes all
     start as its own transition starts (from the walk); a looping source does where
     it says so (`switched_in`)."""
-    import bob_policy.handover as handover
-    from bob_policy.checkpoint import save_checkpoint
-    from bob_policy.training import policy_metadata
+    import bob_policy.training.handover as handover
+    from bob_policy.checkpoints.checkpoint import save_checkpoint
+    from bob_policy.training.train import policy_metadata
     from bob_sim.envs.imitation import ImitationEnv
     from bob_sim.envs.transitions import TransitionSource
     config = tmp_path / "punch.yaml"
@@ -293,7 +293,7 @@ def test_a_one_group_optimizer_state_resumes_with_the_critic_on_a_rate_of_its_ow
     """Every shipped optimizer state is one Adam group; the trainer now keeps the critic
     in a group of its own (ppo.critic_learning_rate). The moments carry over parameter
     for parameter, and the KL schedule then moves the actor's rate only."""
-    from bob_policy.checkpoint import load_optimizer, save_checkpoint
+    from bob_policy.checkpoints.checkpoint import load_optimizer, save_checkpoint
     from bob_policy.ppo.algorithm import PPO, PPOConfig
     torch.manual_seed(0)
     model = ActorCritic(10, 4, (16,), (16,))
@@ -323,7 +323,7 @@ def test_a_one_group_optimizer_state_resumes_with_the_critic_on_a_rate_of_its_ow
 
 
 def test_a_target_curriculum_resumes_where_it_was_and_is_left_out_of_evaluation(tmp_path):
-    from bob_policy.policy import policy_env_config
+    from bob_policy.checkpoints.policy import policy_env_config
     config = tmp_path / "strike.yaml"
     config.write_text(yaml.safe_dump({
         "name": "tiny_strike", "env": {"clip": "deepmimic/spinkick", "num_envs": 4, "action_scale": 0.2,

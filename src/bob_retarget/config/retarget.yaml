@@ -1,4 +1,4 @@
-# Retargeting options (bob_retarget.retarget.load_options). Every key can be
+# Retargeting options (bob_retarget.pipeline.retarget.load_options). Every key can be
 # overridden per call (`./bob retarget --set ik.iterations=12`, or the Python API).
 fps: 30.0                 # clip rate, Hz (Bob's control rate)
 loop: auto                # auto | true | false: auto closes clips whose ends meet
@@ -47,7 +47,7 @@ floor:
 flip_step_rad: 0.5
 flip_prior_weight: 0.3
 # How Bob's links sit on the source bones, from the motion, never from the zero
-# pose (bob_retarget/rest.py): the trunk's rest is its most upright frames, knee
+# pose (bob_retarget/pipeline/rest.py): the trunk's rest is its most upright frames, knee
 # and elbow hinge axes come from the take, feet are flat where they stand flat.
 rest:
   upright_tolerance_deg: 5.0  # trunk rest: frames within this of the take's most upright
@@ -56,7 +56,7 @@ rest:
   stance_height_m: 0.03       # a foot stands flat where ankle and toe are this close to their lowest ...
   stance_speed_m_s: 0.3       # ... and this slow (Bob's scale)
   min_frames: 3
-# The quality gate (bob_retarget/gate.py): a clip past any of these is refused
+# The quality gate (bob_retarget/pipeline/gate.py): a clip past any of these is refused
 # (non-zero exit, the failing number, nothing written) unless --write-poor asks
 # for it anyway (marked poor). null switches a check off. Every shipped take
 # passes with room: docs/retargeting.md.

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from bob_retarget.bvh import BvhMotion, parse_bvh
+from bob_retarget.pipeline.bvh import BvhMotion, parse_bvh
 
 ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 

@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 # Test the package source next to this file (nothing is installed in the venv).
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bob_retarget.bvh import (  # noqa: E402
+from bob_retarget.pipeline.bvh import (  # noqa: E402
     CHANNEL_NAMES,
     BvhError,
     BvhJoint,

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import pytest
 
-from bob_retarget.bvh import read_bvh
+from bob_retarget.cli.retarget_cli import main as cli_main
 from bob_retarget.clip import load_clip
 from bob_retarget.data import bvh_path
-from bob_retarget.gate import QualityRefused, enforce, verdict
-from bob_retarget.retarget import load_options
-from bob_retarget.retarget_cli import main as cli_main
-from bob_retarget.retarget_node import retarget_request
+from bob_retarget.nodes.retarget_node import retarget_request
+from bob_retarget.pipeline.bvh import read_bvh
+from bob_retarget.pipeline.gate import QualityRefused, enforce, verdict
+from bob_retarget.pipeline.retarget import load_options
 
 import rigs
 

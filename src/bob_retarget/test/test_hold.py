@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from bob_retarget.cli import main as clips_main
+from bob_retarget.cli.clips_cli import main as clips_main
 from bob_retarget.clip import load_clip
 from bob_retarget.hold import hold
 from bob_retarget.library import resolve_clip

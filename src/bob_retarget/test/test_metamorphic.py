@@ -8,7 +8,7 @@ channels carry the bones), centimetres or inches, Y up turned to Z up (or Z to
 Y), and all of them at once. Each file is written as BVH text and read back.
 The retargeted clip must match the original rig's within 1 cm on every body's
 position and 1 deg on every hinge, and pass the quality gate. A straight
-limb's twist and a foot's roll are settled by the motion (`bob_retarget.rest`):
+limb's twist and a foot's roll are settled by the motion (`bob_retarget.pipeline.rest`):
 the same way in every rig, so they match too.
 
 Before this was built (rest alignment from the zero pose) these rigs moved the
@@ -21,11 +21,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bob_retarget.bvh import read_bvh
 from bob_retarget.data import bvh_path
-from bob_retarget.retarget import retarget_motion
-from bob_retarget.skeletons import SIDES, resolve_mapping
-from bob_retarget.units import detect_frame
+from bob_retarget.pipeline.bvh import read_bvh
+from bob_retarget.pipeline.retarget import retarget_motion
+from bob_retarget.pipeline.skeletons import SIDES, resolve_mapping
+from bob_retarget.pipeline.units import detect_frame
 
 import rigs
 

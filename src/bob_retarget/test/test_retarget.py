@@ -11,16 +11,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bob_description.model import load_bob
-from bob_retarget.bvh import BvhJoint, BvhMotion, read_bvh
-from bob_retarget.cleaning import clean
+from bob_retarget.cli.retarget_cli import main as cli_main
 from bob_retarget.clip import load_clip
-from bob_retarget.contacts import sole_corners
 from bob_retarget.data import bvh_path, shipped_bvh
-from bob_retarget.plots import draw, knee_flexion_source
-from bob_retarget.retarget import RetargetError, load_options, retarget_bvh, retarget_motion
-from bob_retarget.retarget_cli import main as cli_main
-from bob_retarget.skeletons import load_mapping, recognize, resolve_mapping, shipped_mappings
-from bob_retarget.units import detect_frame
+from bob_retarget.pipeline.bvh import BvhJoint, BvhMotion, read_bvh
+from bob_retarget.pipeline.cleaning import clean
+from bob_retarget.pipeline.contacts import sole_corners
+from bob_retarget.pipeline.plots import draw, knee_flexion_source
+from bob_retarget.pipeline.retarget import RetargetError, load_options, retarget_bvh, retarget_motion
+from bob_retarget.pipeline.skeletons import load_mapping, recognize, resolve_mapping, shipped_mappings
+from bob_retarget.pipeline.units import detect_frame
 
 SHARED = Path(__file__).resolve().parents[4] / "shared" / "data" / "bvh"
 STEMS = sorted(shipped_bvh())
@@ -172,7 +172,7 @@ def test_shin_twist_follows_the_source(results):
 
 def test_forearms_bend_in_the_sources_elbow_plane(results):
     """Bob's elbow hinge sits on the source's elbow axis, found from the motion
-    (bob_retarget.rest): CMU's lies 30 deg off the T-pose's vertical, which a rest
+    (bob_retarget.pipeline.rest): CMU's lies 30 deg off the T-pose's vertical, which a rest
     alignment from the zero pose put into the forearm as 23-27 deg of twist on the
     run and the punches. Now the forearms follow within a degree or two."""
     for stem in ("cmu_run_16_35", "cmu_punching_143_23", "cmu_dive_roll_127_24"):

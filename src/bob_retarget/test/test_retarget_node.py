@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from tf2_msgs.msg import TFMessage  # noqa: E402
 
 from bob_interfaces.srv import Retarget  # noqa: E402
-from bob_retarget.bvh import read_bvh  # noqa: E402
+from bob_retarget.pipeline.bvh import read_bvh  # noqa: E402
 from bob_retarget.clip import load_clip  # noqa: E402
 from bob_retarget.data import bvh_path  # noqa: E402
 
@@ -24,8 +24,8 @@ import rigs  # noqa: E402
 
 
 def _executable():
-    from bob_sim.apps import NodeSpec
-    from bob_sim.runner import executable
+    from bob_sim.apps.definitions import NodeSpec
+    from bob_sim.apps.runner import executable
     try:
         return executable(NodeSpec("bob_retarget", "retarget_node", "bob_retarget"))
     except Exception as exc:  # noqa: BLE001 - not built: say how to build it

@@ -1,4 +1,4 @@
-# Bob's MuJoCo world and simulation settings (bob_sim.world.WorldConfig).
+# Bob's MuJoCo world and simulation settings (bob_sim.core.world.WorldConfig).
 physics:
   timestep: 0.004166666666666667   # s (1/240): 8 substeps per 30 Hz control step
   control_rate: 30.0               # Hz: policy/controller commands

@@ -3,12 +3,12 @@
 A prior policy (AMP or APP) walks Bob to NAVIGATE goals from /task_goal (frames
 `world` and `bob`); the simulator reports SUCCESS, TIMEOUT and FALL per goal and
 shows the goal as a marker; `script:=navigate_demo` sends a scripted run. The app
-is defined once in bob_sim.apps; `./bob launch navigate` runs the same definition
+is defined once in bob_sim.apps.definitions; `./bob launch navigate` runs the same definition
 where `launch` is not installed. `viewer:=true` adds Bob live in the browser
 (bob_viewer, its URL printed), `rviz:=true` RViz, `record:=BAG storage:=mcap` an MCAP bag.
 """
-from bob_sim.apps import APPS
-from bob_sim.launch_support import launch_description
+from bob_sim.apps.definitions import APPS
+from bob_sim.apps.launch_support import launch_description
 
 
 def generate_launch_description():

@@ -1,4 +1,4 @@
-"""Tests for bob_sim.bag: rosbag2 writing/reading, rclpy interop, crash safety."""
+"""Tests for bob_sim.bags.bag: rosbag2 writing/reading, rclpy interop, crash safety."""
 
 from __future__ import annotations
 
@@ -20,8 +20,8 @@ _PKG_ROOT = Path(__file__).resolve().parents[1]
 if str(_PKG_ROOT) not in sys.path:
     sys.path.insert(0, str(_PKG_ROOT))
 
-from bob_sim import bag  # noqa: E402
-from bob_sim.bag import (  # noqa: E402
+from bob_sim.bags import bag  # noqa: E402
+from bob_sim.bags.bag import (  # noqa: E402
     BagError,
     BagExistsError,
     BagNotFoundError,
@@ -53,7 +53,7 @@ def _metadata(folder: Path) -> dict:
 
 
 def test_module_is_ros_free():
-    code = "import sys, bob_sim.bag; assert 'rclpy' not in sys.modules, 'rclpy imported'"
+    code = "import sys, bob_sim.bags.bag; assert 'rclpy' not in sys.modules, 'rclpy imported'"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(_PKG_ROOT), os.environ.get("PYTHONPATH", "")]))
     subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=60)
 
@@ -438,7 +438,7 @@ def test_write_from_another_thread(tmp_path, ts):
 _CHILD = textwrap.dedent(
     """
     import os, signal, sys
-    from bob_sim.bag import BagRecorder, make_typestore
+    from bob_sim.bags.bag import BagRecorder, make_typestore
     folder, storage = sys.argv[1], sys.argv[2]
     ts = make_typestore()
     S = ts.types["std_msgs/msg/String"]
@@ -495,7 +495,7 @@ def test_killed_recorder_leaves_readable_bag_default_storage(tmp_path):
 _CHILD_HOT_JOURNAL = textwrap.dedent(
     """
     import os, signal, sys
-    import bob_sim.bag as bag
+    import bob_sim.bags.bag as bag
     bag._MAX_PENDING_BYTES = 1 << 40  # let one transaction outgrow SQLite's page cache
     S = bag.make_typestore().types["std_msgs/msg/String"]
     rec = bag.BagRecorder(sys.argv[1], commit_every=10**9, commit_interval_s=1e9)
@@ -561,7 +561,7 @@ def test_a_bag_recorded_before_a_message_gained_a_field_still_reads(tmp_path):
 
 
 def test_bag_diff_finds_the_first_message_where_two_runs_part(tmp_path, ts):
-    from bob_sim.bag_diff import compare
+    from bob_sim.bags.bag_diff import compare
     Cmd, Header, Time = (ts.types[t] for t in ("bob_interfaces/msg/JointCommand", "std_msgs/msg/Header",
                                                 "builtin_interfaces/msg/Time"))
 
@@ -590,7 +590,7 @@ def test_bag_diff_finds_the_first_message_where_two_runs_part(tmp_path, ts):
 def test_bag_diff_takes_two_nodes_events_at_one_stamp_in_either_order(tmp_path, ts):
     """The simulator's RESPAWN and the policy node's SKILL_CHANGED it brings share a stamp
     and reach the recorder in either order: the same run. Each node's own order counts."""
-    from bob_sim.bag_diff import compare
+    from bob_sim.bags.bag_diff import compare
     Event, Header, Time, Point = (ts.types[t] for t in ("bob_interfaces/msg/TaskEvent", "std_msgs/msg/Header",
                                                          "builtin_interfaces/msg/Time", "geometry_msgs/msg/Point"))
 
@@ -619,7 +619,7 @@ def test_a_flood_of_latched_messages_is_committed_at_a_bounded_rate(tmp_path, mo
     """A latched message is committed once latched_commit_s has passed since the last
     commit, not each one: 200 selections in a burst cost a handful of commits, and the
     last is committed by the next write after the interval."""
-    from bob_sim.bag import BagRecorder, make_typestore
+    from bob_sim.bags.bag import BagRecorder, make_typestore
     S = make_typestore().types["std_msgs/msg/String"]
     rec = BagRecorder(tmp_path / "bag", commit_interval_s=3600.0, commit_every=10_000, latched_commit_s=0.05)
     rec.add_topic("/skill_select", "std_msgs/msg/String", qos="latched")

@@ -1,6 +1,6 @@
-"""The navigate app's ROS-free parts in bob_sim: the goal rules (bob_sim.navigation),
-goals placed and judged by the simulator's monitor (bob_sim.tasks), `navigate` script
-actions (bob_sim.script) and each goal's outcome from a run's events (bob_sim.timeline)."""
+"""The navigate app's ROS-free parts in bob_sim: the goal rules (bob_sim.core.navigation),
+goals placed and judged by the simulator's monitor (bob_sim.core.tasks), `navigate` script
+actions (bob_sim.core.script) and each goal's outcome from a run's events (bob_sim.evaluation.timeline)."""
 import math
 from pathlib import Path
 
@@ -10,13 +10,13 @@ import yaml
 
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
+from bob_sim.core.navigation import NavigateRules, goal_in_world, reach_problem
+from bob_sim.core.script import NavigateSpec, Script, ScriptError, scripts_dir
+from bob_sim.core.simulator import BobSimulator
+from bob_sim.core.tasks import REPLACED, Event, EventType, Goal, GoalError, GoalType, place_navigate
+from bob_sim.core.world import StrikeConfig
 from bob_sim.envs.rotations import yaw_quat
-from bob_sim.navigation import NavigateRules, goal_in_world, reach_problem
-from bob_sim.script import NavigateSpec, Script, ScriptError, scripts_dir
-from bob_sim.simulator import BobSimulator
-from bob_sim.tasks import REPLACED, Event, EventType, Goal, GoalError, GoalType, place_navigate
-from bob_sim.timeline import EventRecord, navigate_goals, navigate_lines, navigate_summary
-from bob_sim.world import StrikeConfig
+from bob_sim.evaluation.timeline import EventRecord, navigate_goals, navigate_lines, navigate_summary
 
 
 def test_the_rules_time_limit_frames_and_reach():
@@ -156,6 +156,6 @@ def test_each_goal_outcome_time_and_path_from_the_run_events():
 
 
 def test_the_launch_file_runs_the_app_definition():
-    from bob_sim.apps import APPS
+    from bob_sim.apps.definitions import APPS
     launch = Path(__file__).resolve().parents[1] / "launch" / "app_navigate.launch.py"
     assert 'launch_description(APPS["navigate"])' in launch.read_text() and "navigate" in APPS

@@ -4,9 +4,9 @@ import pytest
 
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
-from bob_sim.simulator import BobSimulator, CommandError
-from bob_sim.tasks import EventType, Goal, GoalError, GoalType
-from bob_sim.world import WorldConfig
+from bob_sim.core.simulator import BobSimulator, CommandError
+from bob_sim.core.tasks import EventType, Goal, GoalError, GoalType
+from bob_sim.core.world import WorldConfig
 
 
 @pytest.fixture(scope="module")

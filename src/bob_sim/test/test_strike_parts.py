@@ -8,14 +8,14 @@ import pytest
 from bob_description.model import load_bob
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
+from bob_sim.core.placement import Placement
+from bob_sim.core.script import Script, ScriptError, StrikeSpec, target_position
+from bob_sim.core.simulator import BobSimulator
+from bob_sim.core.strike_points import next_strike, strike_frame
+from bob_sim.core.tasks import EventType
 from bob_sim.envs.reference import ReferenceTrack
 from bob_sim.envs.rotations import heading
-from bob_sim.placement import Placement
-from bob_sim.script import Script, ScriptError, StrikeSpec, target_position
-from bob_sim.simulator import BobSimulator
-from bob_sim.strike_points import next_strike, strike_frame
-from bob_sim.tasks import EventType
-from bob_sim.timeline import EventRecord, ReferenceRecord, skill_segments, strike_attempts, strike_summary
+from bob_sim.evaluation.timeline import EventRecord, ReferenceRecord, skill_segments, strike_attempts, strike_summary
 
 
 @pytest.fixture(scope="module")
@@ -156,7 +156,7 @@ def test_the_timeline_and_strike_attempts_of_a_run():
 def test_the_refilled_tf_tree_is_robot_state_publishers():
     from bob_description.kinematics import UrdfKinematics
     from bob_description.model import default_urdf_path
-    from bob_description.ros_tf import TfTree, quat_to_matrix, stamp
+    from bob_description.ros.tf import TfTree, quat_to_matrix, stamp
 
     kin = UrdfKinematics(default_urdf_path().read_text())
     rng = np.random.default_rng(2)

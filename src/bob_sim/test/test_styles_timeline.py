@@ -1,10 +1,10 @@
-"""A run's selections measured (bob_sim.timeline: what `./bob eval-bag` reports for the
+"""A run's selections measured (bob_sim.evaluation.timeline: what `./bob eval-bag` reports for the
 styles app and `./bob eval-styles` for a policy): settling, falls after a change,
 per-skill error from 1 s after each change, per ordered pair. ROS-free, synthetic runs."""
 import numpy as np
 import pytest
 
-from bob_sim.timeline import (Segment, Selection, SwitchRule, measure_selections, selections_from_segments,
+from bob_sim.evaluation.timeline import (Segment, Selection, SwitchRule, measure_selections, selections_from_segments,
                               settle_time, styles_summary)
 
 DT = 1.0 / 30.0

@@ -64,7 +64,7 @@ class GraphLog:
         from std_msgs.msg import String
         from tf2_msgs.msg import TFMessage
 
-        from bob_sim import topics
+        from bob_sim.nodes import topics
 
         self._rclpy = rclpy
         self.context = rclpy.Context()
@@ -94,7 +94,7 @@ class GraphLog:
 
     def arrivals(self) -> dict[float, float]:
         """Sim time of each /tf message kept -> when it arrived (epoch s)."""
-        from bob_description.ros_tf import stamp_to_sec
+        from bob_description.ros.tf import stamp_to_sec
         out = {}
         for wall, raw in list(self.tf):
             msg = self._message(raw)
@@ -104,7 +104,7 @@ class GraphLog:
 
     def poses_at(self, t: float) -> dict:
         """World poses of every frame in the /tf message of sim time `t`."""
-        from bob_description.ros_tf import stamp_to_sec
+        from bob_description.ros.tf import stamp_to_sec
         for _, raw in reversed(list(self.tf)):
             msg = self._message(raw)
             if msg.transforms and abs(stamp_to_sec(msg.transforms[0].header.stamp) - t) < 1e-6:
@@ -127,7 +127,7 @@ class App:
     def __init__(self, args: dict[str, str], log: Path):
         self.log = log
         self._out = open(log, "w")
-        cmd = [sys.executable, "-m", "bob_sim.runner", "strike", *(f"{k}:={v}" for k, v in args.items())]
+        cmd = [sys.executable, "-m", "bob_sim.apps.runner", "strike", *(f"{k}:={v}" for k, v in args.items())]
         self.started = time.time()
         self.proc = subprocess.Popen(cmd, stdout=self._out, stderr=subprocess.STDOUT,
                                      env=dict(os.environ, PYTHONUNBUFFERED="1"))
@@ -212,7 +212,7 @@ def _still(browser: Browser, unlike: Optional[np.ndarray] = None, timeout: float
 def lockstep_check(work: Path, port: int, browser: Browser, screenshot: Optional[Path] = None) -> dict:
     """The lock-step part (see the module doc); the bag is `work`/bag. `screenshot`: where
     to put the picture of Bob drawn (the frozen frame the check compares)."""
-    from bob_sim.bag import read_bag
+    from bob_sim.bags.bag import read_bag
 
     config = load_config()
     bag = work / "bag"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from bob_sim.config import from_mapping
+from bob_sim.core.config import from_mapping
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """`./bob view BAG --live`: a recorded run in the viewer's page, with a time slider.
 
-The frames are what `./bob view` draws (bob_sim.bag_view.bag_frames: /robot_description,
+The frames are what `./bob view` draws (bob_sim.bags.bag_view.bag_frames: /robot_description,
 /tf and /markers, `fps` a simulated second); the run's /bob/events fill the page's event
 list up to the time shown. The page has no controls (nothing runs to send them to): a
 time slider, play/pause and the speed instead. Works without ROS.
@@ -13,8 +13,8 @@ import threading
 import time
 from pathlib import Path
 
-from bob_sim.bag import BagError, bag_summary, read_bag
-from bob_sim.bag_view import bag_frames
+from bob_sim.bags.bag import BagError, bag_summary, read_bag
+from bob_sim.bags.bag_view import bag_frames
 
 from .config import load_config
 from .page import EVENT_NAMES, Page

@@ -1,6 +1,6 @@
 """What the page draws, from what RViz reads; ROS-free, shared by the live node and bag playback.
 
-- `robot_batches(urdf)`: Bob's URDF visuals (the ones `./bob view` draws, bob_sim.bag_view)
+- `robot_batches(urdf)`: Bob's URDF visuals (the ones `./bob view` draws, bob_sim.bags.bag_view)
   grouped by shape: one batch of unit meshes per shape, scaled per instance, so a frame of
   Bob is a few array updates in the page, not one per link.
 - `place(batch, poses, prefix)`: where each instance is, from the world poses of the TF
@@ -20,7 +20,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from bob_sim.bag_view import _compose, _stamp, _tf_matrix, urdf_visuals
+from bob_sim.bags.bag_view import _compose, _stamp, _tf_matrix, urdf_visuals
 
 KINDS = ("sphere", "cylinder", "box")
 HIDDEN = np.array([0.0, 0.0, -100.0])      # where a link without a TF frame goes (out of sight)

@@ -15,7 +15,7 @@ running policy set's: the parameter `policy_set`, else the policy node's own par
 Not part of the lock-step loop (the simulator waits for no viewer): it draws the latest
 /tf at most `rate_hz` times a wall second (config/viewer.yaml), and listens to /tf and
 /markers only while a page is open (the simulator builds them only for a listener).
-SIGINT, SIGTERM and SIGHUP stop it between callbacks (bob_sim.stopping).
+SIGINT, SIGTERM and SIGHUP stop it between callbacks (bob_description.ros.stopping).
 """
 from __future__ import annotations
 
@@ -35,11 +35,11 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
-from bob_description.ros_node import run_node
-from bob_description.ros_tf import stamp, stamp_to_sec
-from bob_sim import topics
-from bob_sim.bag_view import update_markers
-from bob_sim.stopping import StopRequest
+from bob_description.ros.node import run_node
+from bob_description.ros.stopping import StopRequest
+from bob_description.ros.tf import stamp, stamp_to_sec
+from bob_sim.bags.bag_view import update_markers
+from bob_sim.nodes import topics
 
 from .config import load_config
 from .page import EVENT_NAMES, GoalRequest, Page
@@ -51,7 +51,7 @@ _GOAL_TYPES = {"strike": TaskGoal.STRIKE, "navigate": TaskGoal.NAVIGATE, "clear"
 def policy_set_skills(name: str) -> list[str]:
     """The skills a policy node running the set `name` offers: those it can run (as the
     strike app resolves them; a skill with nothing to run is left out)."""
-    from bob_policy.policy_sets import PolicySetError, load_policy_set, resolve_skill
+    from bob_policy.skills.policy_sets import PolicySetError, load_policy_set, resolve_skill
     out = []
     for spec in load_policy_set(name).skills:
         try:

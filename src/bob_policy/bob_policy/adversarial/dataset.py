@@ -17,9 +17,9 @@ import torch
 from bob_sim.envs.imitation import ImitationEnv
 from bob_sim.envs.multi_clip import SkillSet
 
-from ..checkpoint import read_meta
-from ..library import resolve_policy
-from ..policy import LoadedPolicy, policy_env_config
+from ..checkpoints.checkpoint import read_meta
+from ..checkpoints.library import resolve_policy
+from ..checkpoints.policy import LoadedPolicy, policy_env_config
 from .features import clip_pairs, end_effector_index, state_features
 
 

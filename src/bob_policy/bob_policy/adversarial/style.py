@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from bob_sim.config import from_mapping
+from bob_sim.core.config import from_mapping
 
 from .dataset import ClipPairs, PolicyPairs
 from .discriminator import Discriminator, DiscriminatorConfig, DiscriminatorTrainer

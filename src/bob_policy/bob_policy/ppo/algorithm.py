@@ -8,7 +8,7 @@ from typing import Optional
 import torch
 from torch import nn
 
-from bob_sim.config import from_mapping
+from bob_sim.core.config import from_mapping
 
 from .clock import PhaseClock
 from .networks import ActorCritic, grad_dtype

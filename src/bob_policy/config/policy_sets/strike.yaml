@@ -1,4 +1,4 @@
-# The strike app's skills (format: bob_policy.policy_sets.PolicySet; docs/apps.md, "Policy sets").
+# The strike app's skills (format: bob_policy.skills.policy_sets.PolicySet; docs/apps.md, "Policy sets").
 # Skills are listed in index order (SkillSelect.index, one_hot). Each `use` lists what may
 # drive the skill, best first: a shipped policy (src/bob_policy/policies/<name>/) or a
 # checkpoint folder, or `clip_tracking:<clip>`, the stand-in while the policy is not trained

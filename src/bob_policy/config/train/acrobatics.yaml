@@ -4,7 +4,7 @@
 # most selections see one or two flips; the original's walks: U[5, 10] s); a change
 # due mid-flip waits for the landing.
 #
-# Distilled first (DAgger, bob_policy.distill) from the shipped backflip and sideflip
+# Distilled first (DAgger, bob_policy.training.distill) from the shipped backflip and sideflip
 # specialists; the stand and the jump have none yet and learn by PPO alone, which takes
 # over from the distillation after run.distill.samples.
 #   ./bob train src/bob_policy/config/train/acrobatics.yaml

@@ -2,7 +2,7 @@
 # (DAgger) into the prior policy's form: Bob's own state plus a navigate goal, absolute
 # PD targets, the network and action std of navigate_amp (navigate_app's are the same).
 # The env runs the skill set's clips with a reference so that each world's specialist
-# acts; the student's goal is made in hindsight from the reference (bob_policy.prior_distill).
+# acts; the student's goal is made in hindsight from the reference (bob_policy.training.prior_distill).
 #   ./bob train src/bob_policy/config/train/navigate_init.yaml [--resume]
 #   ./bob train src/bob_policy/config/train/navigate_amp.yaml --init runs/train/navigate_init/latest
 #   ./bob train src/bob_policy/config/train/navigate_app.yaml --init runs/train/navigate_init/latest

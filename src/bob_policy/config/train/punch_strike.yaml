@@ -25,7 +25,7 @@ env:
     weight_ramp_samples: 3.0e6   # imitation first: a strike learned from scratch trades tracking away
   transitions:
     # In the app the punch starts from the walk, on its guard frames (policy set: frames
-    # [0, 16]): from the walk policy's own states (bob_policy.handover), as the app's are:
+    # [0, 16]): from the walk policy's own states (bob_policy.training.handover), as the app's are:
     # a settled walk, and a walk 0.3-3 s after it took over from a kick or a punch
     # (switched_in), as when strikes come one after another.
     # (The first 8.68 M samples handed over from the walk clip's states.)

@@ -40,7 +40,7 @@ env:
       step: 0.1
   transitions:
     # In the app the kick starts from the walk, on the spinkick frame nearest Bob's pose:
-    # from the walk policy's own states (bob_policy.handover). (The shipped 7.97 M samples
+    # from the walk policy's own states (bob_policy.training.handover). (The shipped 7.97 M samples
     # handed over from the walk clip's states.)
     sources:
       - {policy: walk}

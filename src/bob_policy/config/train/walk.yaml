@@ -11,7 +11,7 @@ env:
     # The strike app hands Bob back to the walk after a kick or a punch, where the policy
     # sets let it (leave_frames): the spinkick's wind-up (frames 0-7), the punch once it
     # steps away (50-64). The handover states are the trained strike policies' own, as
-    # the app's are (bob_policy.handover), and the clip kick's for the stand-in in the
+    # the app's are (bob_policy.training.handover), and the clip kick's for the stand-in in the
     # `strike` set. Half the episodes start that way (the shipped walk's last 4.6 M; 0.4
     # before), the root's speed off by up to 0.2 m/s on top, so the walk takes over without
     # a fall. The app leaves the kick one cycle after the walk handed over to it: recorded

@@ -19,7 +19,7 @@ from mujoco import rollout
 from bob_description.model import BobLayout
 from bob_description.spec import BobSpec, load_spec
 
-from ..world import WorldConfig, world_spec
+from ..core.world import WorldConfig, world_spec
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 

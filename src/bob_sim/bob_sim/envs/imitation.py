@@ -28,8 +28,8 @@ import numpy as np
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 
-from ..config import from_mapping
-from ..world import WorldConfig
+from ..core.config import from_mapping
+from ..core.world import WorldConfig
 from .batch import BatchWorld
 from .dataset_starts import DatasetStarts
 from .multi_clip import MultiClipReference, SelectorConfig, SkillSet

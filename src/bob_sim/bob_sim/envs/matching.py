@@ -1,5 +1,5 @@
 """The reference frame nearest to Bob's pose: how a skill switch picks where the new
-skill's reference starts, shared by the skill manager (bob_policy.skills) and the
+skill's reference starts, shared by the skill manager (bob_policy.skills.manager) and the
 training env's transition starts (transitions.py), so a policy trains on the
 switches the app makes."""
 from __future__ import annotations

@@ -31,7 +31,7 @@ from bob_description.paths import share_path
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 
-from ..config import from_mapping
+from ..core.config import from_mapping
 from .matching import FrameMatcher
 from .reference import ReferenceTrack
 from .rotations import heading, quat_conj, quat_mul, quat_rotate, rotate_yaw, yaw_quat

@@ -11,7 +11,7 @@ frame and whether it has been hit, so it learns to bend the motion to where the
 target is. A hit: the surface of the named limb's bodies reaching the target
 sphere while it moves toward the centre at `min_speed` or more (the original
 rule: thigh, shin or foot for a kick, at >= 1.5 m/s), judged as the simulator
-judges it (surface distance, bob_sim.tasks.GoalMonitor); the
+judges it (surface distance, bob_sim.core.tasks.GoalMonitor); the
 pelvis, torso or head touching it first fails it (also the original rule, and
 the simulator's: a policy must not learn to barge into its target). The reach
 variant (`kind: reach`) is the same task without the speed rule: the limb has to
@@ -37,7 +37,7 @@ from typing import Optional
 import mujoco
 import numpy as np
 
-from ..config import from_mapping
+from ..core.config import from_mapping
 from .rotations import cross, heading, quat_rotate, rotate_yaw
 
 
@@ -193,7 +193,7 @@ def place_targets(ref, strike: np.ndarray, now: np.ndarray, root_pos: np.ndarray
     heading plus `bearing` plus `turn_by`, at `height`. Bob drifts from the clip's path
     over the cycles (half a metre and more of global error), and the original work's
     targets are placed relative to the character, not to the clip. The one geometry
-    of training's targets and of the skill manager's (bob_policy.skills)."""
+    of training's targets and of the skill manager's (bob_policy.skills.manager)."""
     k, _ = ref.index(strike)
     i, _ = ref.index(now)
     ref_root = ref.root_pos[i] + ref.offset(now)

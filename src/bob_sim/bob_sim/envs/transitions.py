@@ -1,7 +1,7 @@
 """Transition starts: episodes that begin the way a skill switch hands Bob over.
 
 The skill manager switches on the new skill's reference frame nearest to Bob's
-pose and places that reference on him (bob_policy.skills). A policy trained only
+pose and places that reference on him (bob_policy.skills.manager). A policy trained only
 from its own reference states (reference state initialisation) has never seen
 what it is handed then: a walker's forward momentum at the start of a punch, a
 punch's guard at the start of a walk. A share of the episode starts here is such
@@ -14,7 +14,7 @@ A source is either a clip (its reference states) or, closer to the app, a
 trained policy: the states Bob is actually in when that policy runs, which sit
 lower and move faster than its clip (the punch policy's pelvis is 8 cm below the
 punch clip's at the same frames). Recording a policy needs the trainer's side
-(bob_policy.handover); this module takes the recorded states as data.
+(bob_policy.training.handover); this module takes the recorded states as data.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ import numpy as np
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 
-from ..config import from_mapping
+from ..core.config import from_mapping
 from .matching import FrameMatcher
 from .reference import ReferenceTrack
 from .rotations import heading, quat_conj, quat_mul, quat_rotate, rotate_yaw, yaw_quat
@@ -76,7 +76,7 @@ class HandoverStates:
                    track.root_ang_vel[f], track.joint_vel[f], track.body_pos[f])
 
 
-# Records a policy source's states; bob_policy.handover.record_handover_states is the one in use.
+# Records a policy source's states; bob_policy.training.handover.record_handover_states is the one in use.
 PolicyRecorder = Callable[[TransitionSource], HandoverStates]
 
 

@@ -1,6 +1,6 @@
 # The navigate demo (`./bob demo --app navigate`): 90 simulated seconds, five goals on the
 # ground, close and far, each sent once the one before has had its time limit
-# (distance / 0.7 m/s + 5 s), so none replaces another. Format: bob_sim.script; `bob`-frame
+# (distance / 0.7 m/s + 5 s), so none replaces another. Format: bob_sim.core.script; `bob`-frame
 # goals are x forward and y left of Bob's pelvis heading when the goal takes effect.
 actions:
   - {at: 1.0, navigate: {id: ahead_4m, frame: bob, position: [4.0, 0.0]}}           # close, straight on (10.7 s)

@@ -1,6 +1,6 @@
 # The strike demo (`./bob demo`): 30 simulated seconds of walking, kicking and punching
 # at targets, with skill switches by name, index and one-hot, and by strike goal.
-# Format: bob_sim.script. `reference`-frame targets sit where the running skill's reference
+# Format: bob_sim.core.script. `reference`-frame targets sit where the running skill's reference
 # strikes next (sent once that skill runs), raised 0.2 m to the 1.3-1.4 m the trained kick
 # was trained on (the clip's foot passes at 1.14 m: a stand-in hits them too), in effect
 # 0.6 s before the strike (training shows the next target 0.67 s before it). The `bob`-frame

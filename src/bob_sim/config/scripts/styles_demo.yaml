@@ -3,7 +3,7 @@
 # by name, index and one-hot in turn; every ordered pair of styles 3-4 times. Bob starts on
 # the skill set's first skill (walk). The one-hot's order is the skill set's
 # (bob_sim/config/skill_sets/walk_styles.yaml): walk, zombie_walk, stealthy_walk.
-# Format: bob_sim.script.
+# Format: bob_sim.core.script.
 actions:
   - {at: 3.3, select: stealthy_walk}                # walk -> stealthy_walk
   - {at: 5.4, select: {index: 0}}                   # stealthy_walk -> walk

@@ -10,10 +10,10 @@ with v* = `speed`: 1 m/s, DeepMimic's, near the walk clip's own 1.1-1.3 m/s, so 
 policy can reach it in the walk's style instead of being pushed to jog. A goal is
 reached (`reached`, once per goal) when the pelvis is within `radius` of it; an
 episode fails when Bob is farther than `fail_distance` from his goal. The success
-rule and radius are bob_sim.navigation's, which the simulator judges goals by; the
+rule and radius are bob_sim.core.navigation's, which the simulator judges goals by; the
 observation is `goal_observation`, which the navigate app's policy node calls too.
 An evaluation puts worlds on fixed goals (`hold_goals`: kept until the world's next
-reset, never resampled; bob_policy.navigate_eval); training never calls it.
+reset, never resampled; bob_policy.evaluation.navigate_eval); training never calls it.
 """
 from __future__ import annotations
 
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...config import from_mapping
-from ...navigation import SUCCESS_RADIUS, reached
+from ...core.config import from_mapping
+from ...core.navigation import SUCCESS_RADIUS, reached
 from ..rotations import heading, rotate_yaw
 from . import TaskReward, task
 
@@ -32,7 +32,7 @@ HELD = np.iinfo(np.int64).max       # steps until a held goal is replaced: never
 def goal_observation(goal: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
     """(N, 3): the unit direction to each goal (N, >= 2, world) in the pelvis heading
     frame, then the horizontal distance to it; what the policy sees of its goal, in
-    training and in the navigate app (bob_policy.navigate)."""
+    training and in the navigate app (bob_policy.skills.navigate)."""
     delta = goal[:, :2] - root_pos[:, :2]
     dist = np.linalg.norm(delta, axis=1)
     local = rotate_yaw(-heading(root_quat), np.concatenate([delta, np.zeros((len(dist), 1))], axis=1))[:, :2]
@@ -44,7 +44,7 @@ def goal_observation(goal: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarr
 class NavigateConfig:
     distance: tuple = (0.0, 15.0)         # m from the pelvis, horizontal, when a goal is drawn
     resample_s: tuple = (5.0, 10.0)       # a new goal every U[a, b] s
-    radius: float = SUCCESS_RADIUS        # m: success (bob_sim.navigation)
+    radius: float = SUCCESS_RADIUS        # m: success (bob_sim.core.navigation)
     speed: float = 1.0                    # m/s: v*, the speed toward the goal that pays in full
     fail_distance: float = 20.0           # m from the goal: the episode fails
     weight: float = 0.5                   # the task's share of the reward

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...config import from_mapping
+from ...core.config import from_mapping
 from ..approach import approach_reward
 from ..strike import StrikeRule, target_observation
 from . import TaskReward, task

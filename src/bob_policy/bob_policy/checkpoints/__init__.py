@@ -1,0 +1,1 @@
+"""Policy checkpoints: the folder's format, shipped policies by name, a checkpoint loaded for use."""

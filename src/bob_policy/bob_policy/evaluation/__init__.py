@@ -1,0 +1,1 @@
+"""Measuring policies: ./bob eval, eval-switches, eval-styles, strike-check."""

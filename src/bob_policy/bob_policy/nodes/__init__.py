@@ -1,0 +1,1 @@
+"""The policy node, and the check the apps run before they start it (app_plan)."""

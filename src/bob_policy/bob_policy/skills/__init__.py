@@ -1,0 +1,1 @@
+"""Run time, ROS-free: controllers, the skill manager, policy sets, the styles' one-hot skills."""

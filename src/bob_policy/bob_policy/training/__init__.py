@@ -1,0 +1,1 @@
+"""Training: ./bob train, distillation, handover states, the training benchmark."""

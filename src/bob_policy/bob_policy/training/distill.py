@@ -1,0 +1,151 @@
+"""Distilling specialists into one multi-skill policy (DAgger), before PPO fine-tunes it.
+
+For a multi-clip env (bob_sim.envs.multi_clip), each world's selected skill has an
+expert: the specialist trained to imitate that clip. The experts see what they were
+trained on, the imitation observation, which is the first part of the multi-skill
+policy's own (the one-hot follows it; the observation is heading-invariant and
+relative to the placed reference, so a specialist needs no change to read it).
+They label the states the student visits with their actions, and the student
+learns those by regression (Ross et al. 2011, DAgger). With probability `beta`,
+annealed from `beta[0]` to `beta[1]` over the phase, a world executes the expert's
+action instead of the student's, so early states are the experts' own. The critic
+learns the returns of what was executed at the same time, so that PPO, which takes
+over after `samples`, starts from a value function as well as a policy.
+
+A skill may have no expert (`experts: {jump: null}`: no specialist imitates its clip
+yet): its worlds act with the student's sample and are left out of the regression,
+so it learns by PPO alone, after the phase.
+
+Why: the original work's multi-skill walk took 207 M samples of PPO from scratch;
+the specialists already know each skill. Imitation from experts is what the
+literature uses to cut that (e.g. policy distillation, Rusu et al. 2016).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+import torch
+
+from bob_sim.core.config import from_mapping
+
+from ..checkpoints.library import resolve_policy
+from ..checkpoints.policy import LoadedPolicy
+from ..ppo.clock import PhaseClock
+
+
+@dataclass
+class DistillConfig:
+    experts: dict = field(default_factory=dict)   # skill name -> policy (a shipped name or a folder), or null
+    samples: float = 4e6                          # the distillation phase; PPO fine-tunes after it
+    beta: tuple = (1.0, 0.0)                      # P(execute the expert's action), annealed over the phase
+    learning_rate: float = 3e-4
+    bc_weight: float = 1.0                        # the action regression against the value loss
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DistillConfig":
+        cfg = from_mapping(cls, d, "run.distill")
+        if not any(cfg.experts.values()):
+            raise ValueError("run.distill.experts: name the expert of every skill (null for one without), "
+                             "e.g. {walk: walk}")
+        if not (len(cfg.beta) == 2 and all(0.0 <= float(b) <= 1.0 for b in cfg.beta)):
+            raise ValueError(f"run.distill.beta: {list(cfg.beta)}; expected [start, end] in 0..1")
+        return cfg
+
+
+class Distiller:
+    def __init__(self, cfg: DistillConfig, env, rng: np.random.Generator):
+        source = env.reference
+        skills = getattr(source, "skill_set", None)
+        if skills is None:
+            raise ValueError("run.distill needs a multi-clip env (env.selector): experts label its selected skills")
+        missing = sorted(set(skills.skills) - set(cfg.experts))
+        unknown = sorted(set(cfg.experts) - set(skills.skills))
+        if missing or unknown:
+            raise ValueError(f"run.distill.experts: {'no expert for ' + str(missing) if missing else ''}"
+                             f"{'; ' if missing and unknown else ''}"
+                             f"{'not skills of ' + skills.name + ': ' + str(unknown) if unknown else ''}")
+        self.cfg, self.env, self.rng = cfg, env, rng
+        self.obs_size = env.obs_builder.size          # what a specialist sees: the imitation observation
+        joints = list(env.layout.joint_names)
+        self.experts = []
+        for name in skills.skills:
+            if cfg.experts[name] is None:
+                self.experts.append(None)           # learned by PPO alone
+                continue
+            expert = LoadedPolicy(resolve_policy(str(cfg.experts[name])), self.obs_size, joints)
+            if abs(expert.action_scale - env.cfg.action_scale) > 1e-9:
+                raise ValueError(f"run.distill.experts.{name}: acts at scale {expert.action_scale}, "
+                                 f"this env at {env.cfg.action_scale}")
+            self.experts.append(expert)
+        self.has_expert = np.array([e is not None for e in self.experts])
+        self.labels: list[torch.Tensor] = []
+
+    def active(self, samples: int) -> bool:
+        return samples < self.cfg.samples
+
+    def beta(self, samples: int) -> float:
+        a, b = (float(v) for v in self.cfg.beta)
+        return a + (b - a) * min(1.0, samples / max(self.cfg.samples, 1.0))
+
+    @torch.no_grad()
+    def label(self, obs: torch.Tensor, skill: Optional[np.ndarray] = None) -> torch.Tensor:
+        """Each world's expert action (its mean), by the skill it imitates (default: the
+        env's current selection); NaN for a skill with no expert."""
+        skill = self.env.reference.skill if skill is None else skill
+        out = torch.full((obs.shape[0], self.env.num_actions), float("nan"))
+        for c, expert in enumerate(self.experts):
+            rows = np.flatnonzero(skill == c)
+            if rows.size and expert is not None:
+                out[rows] = torch.from_numpy(expert.act(obs[rows, :self.obs_size].numpy()))
+        return out
+
+    def act(self, obs: torch.Tensor, action: torch.Tensor, samples: int) -> torch.Tensor:
+        """Label the step (kept for the update) and choose what is executed: the expert's
+        action in a `beta` share of the worlds, the student's sample elsewhere."""
+        label = self.label(obs)
+        self.labels.append(label)
+        use_expert = torch.from_numpy(self.rng.random(obs.shape[0]) < self.beta(samples))
+        use_expert &= torch.from_numpy(self.has_expert[self.env.reference.skill])
+        return torch.where(use_expert[:, None], label, action)
+
+    def update(self, model, optimizer, storage, epochs: int, num_minibatches: int, value_coef: float,
+               clock: Optional[PhaseClock] = None) -> dict:
+        """Regress the actor's mean onto the experts' actions and the critic onto the returns."""
+        clock = clock or PhaseClock()
+        labels = torch.stack(self.labels).reshape(-1, self.env.num_actions)
+        self.labels = []
+        n = labels.shape[0]
+        obs = storage.obs.reshape(n, -1)
+        returns = storage.returns.reshape(n)
+        for g in optimizer.param_groups:
+            g["lr"] = self.cfg.learning_rate
+        size = n // num_minibatches
+        total = {"bc_loss": 0.0, "value_loss": 0.0}
+        count = 0
+        clock.mark()
+        for _ in range(epochs):
+            perm = torch.randperm(n)
+            for i in range(num_minibatches):
+                idx = perm[i * size:(i + 1) * size]
+                obs_n = model.normalizer(obs[idx])
+                labelled = ~torch.isnan(labels[idx, 0])     # worlds whose skill has an expert
+                diff = (model.actor(obs_n) - labels[idx])[labelled]
+                bc = diff.square().mean() if diff.numel() else diff.sum()
+                value = (model.critic(obs_n).squeeze(-1) - returns[idx]).square().mean()
+                loss = self.cfg.bc_weight * bc + value_coef * value
+                clock.lap("update_forward")
+                optimizer.zero_grad()
+                loss.backward()
+                clock.lap("update_backward")
+                torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+                optimizer.step()
+                clock.lap("update_optimizer")
+                total["bc_loss"] += float(bc.detach())
+                total["value_loss"] += float(value.detach())
+                count += 1
+        out = {k: v / max(count, 1) for k, v in total.items()}
+        out.update(policy_loss=0.0, kl=0.0, clip_fraction=0.0, skipped_minibatches=0,
+                   learning_rate=self.cfg.learning_rate, action_std=model.log_std.detach().exp().mean().item())
+        return out

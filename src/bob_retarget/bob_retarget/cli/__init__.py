@@ -1,0 +1,1 @@
+"""./bob retarget, ./bob clips, ./bob bench retarget and the BVH/DeepMimic comparison."""

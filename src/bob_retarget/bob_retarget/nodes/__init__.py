@@ -1,0 +1,1 @@
+"""The retarget node (service and clip playback)."""

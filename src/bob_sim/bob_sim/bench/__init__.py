@@ -1,0 +1,1 @@
+"""Benchmarks (./bob bench sim, ./bob bench app) and the time summaries they share with the nodes."""
