@@ -43,7 +43,8 @@ leaves one.  What remains of the data differs by storage:
 * sqlite3 (default): rosbags itself would keep every message in one open
   transaction until ``close()``, so a kill would lose *all* of them.  The
   recorder therefore commits after ``add_topic``, after a message on a
-  transient_local topic (at most every ``latched_commit_s``, 0.1 s: a flood of
+  transient_local topic (at once, but at most one such commit every
+  ``latched_commit_s``, 0.1 s: a flood of
   selections, 70 a second in the soak, otherwise costs a disk commit each and
   slowed the lock-step loop to the disk's pace; one that comes sooner is committed
   with the next write after that), and otherwise every ``commit_every`` messages,
@@ -319,8 +320,8 @@ class BagRecorder:
             storage: ``"sqlite3"`` or ``"mcap"``.
             commit_interval_s: sqlite3: commit at least this often while messages arrive.
             commit_every: sqlite3: commit at least every this many messages.
-            latched_commit_s: sqlite3: a latched topic's message is committed once this
-                long has passed since the last commit (at once, if it has).
+            latched_commit_s: sqlite3: a latched topic's message is committed at once,
+                unless one was less than this long ago: then with the next write after that.
             typestore: Types for message definitions and ``write``; default ``make_typestore()``.
 
         Raises:
@@ -336,6 +337,7 @@ class BagRecorder:
         self._commit_every = max(1, int(commit_every))
         self._latched_commit_s = float(latched_commit_s)
         self._latched_pending = False
+        self._last_latched_commit = float("-inf")
         self._lock = threading.RLock()
         self._connections: dict[str, Connection] = {}
         self._latched: set[str] = set()
@@ -436,9 +438,15 @@ class BagRecorder:
                 self._pending += 1
                 self._pending_bytes += len(data)
                 self._latched_pending |= topic in self._latched
-                since = time.monotonic() - self._last_commit
+                now = time.monotonic()
+                since = now - self._last_commit
+                # A latched message is committed at once unless another was, less than
+                # latched_commit_s ago; then with the next write after that.
+                latched_due = self._latched_pending and now - self._last_latched_commit >= self._latched_commit_s
+                if latched_due:
+                    self._last_latched_commit = now
                 if (
-                    (self._latched_pending and since >= self._latched_commit_s)
+                    latched_due
                     or self._pending >= self._commit_every
                     or self._pending_bytes >= _MAX_PENDING_BYTES
                     or since >= self._commit_interval_s
