@@ -150,6 +150,30 @@ def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
     assert all(torch.isfinite(p).all() for p in model.parameters())
 
 
+def test_a_critic_warmup_update_moves_the_critic_and_nothing_of_the_actor():
+    from bob_policy.ppo.algorithm import PPO, PPOConfig
+    from bob_policy.ppo.storage import RolloutStorage
+    torch.manual_seed(0)
+    model = ActorCritic(6, 3, (16,), (16,))
+    ppo = PPO(model, PPOConfig(epochs=2, num_minibatches=2, learning_rate=1e-3))
+    storage = RolloutStorage(4, 8, 6, 3)
+    for _ in range(4):
+        obs = torch.randn(8, 6)
+        with torch.no_grad():
+            action, log_prob, value = model.act(obs)
+        storage.add(obs, action, log_prob, value, torch.randn(8) + 3.0, torch.zeros(8))
+    storage.compute_returns(torch.zeros(8), 0.95, 0.95)
+    before = {k: v.clone() for k, v in model.state_dict().items()}
+    rate = ppo.learning_rate
+    ppo.update(storage, critic_only=True)
+    after = model.state_dict()
+    moved = {k for k in before if not torch.equal(before[k], after[k])}
+    assert moved and all(k.startswith("critic.") for k in moved), moved
+    assert ppo.learning_rate == rate             # no KL to read: the schedule stands still
+    ppo.update(storage)
+    assert any(not torch.equal(before[k], model.state_dict()[k]) for k in before if k.startswith("actor."))
+
+
 def test_a_strike_policy_warm_started_from_imitation_acts_like_it(tiny_run, tmp_path):
     _, out = tiny_run
     from bob_policy.checkpoints.checkpoint import warm_start

@@ -174,7 +174,7 @@ def evaluate_navigate(folder: Path, goal_set: GoalSet = GoalSet(), worlds: int =
     from ..skills.navigate import check_navigate_policy
     from ..checkpoints.policy import LoadedPolicy
 
-    nav = check_navigate_policy(folder)            # a NavigateError (a ValueError) says why not
+    nav = check_navigate_policy(folder, warm_start=True)   # a NavigateError (a ValueError) says why not
     meta = nav.meta
     worlds = max(1, min(int(worlds), goal_set.goals))
     env = ImitationEnv(eval_env_config(meta, worlds, goal_set.seed), nthread=threads or None)

@@ -42,6 +42,11 @@ class PPOConfig:
     # (networks._LowPrecisionGrad). Samples are worth as much: the walk from scratch
     # with it, 3.56 M samples, tracks 1.86 cm with no fall in 20 x 20 s (float32: 2.1 cm).
     backward_precision: str = "auto"
+    # Samples at the start of a run (`--init` warm starts) in which only the critic learns:
+    # a policy distilled without a critic (the priors' warm start) would otherwise be
+    # pushed around by the advantages of a value function that knows nothing yet. The
+    # actor, its noise and the KL schedule stand still meanwhile (the discriminator trains).
+    critic_warmup_samples: float = 0.0
 
     @classmethod
     def from_dict(cls, d: dict) -> "PPOConfig":
@@ -87,7 +92,10 @@ class PPO:
             self.learning_rate = min(1e-3, self.learning_rate * 1.5)
         self.apply_learning_rates()
 
-    def update(self, storage: RolloutStorage, clock: Optional[PhaseClock] = None) -> dict[str, float]:
+    def update(self, storage: RolloutStorage, clock: Optional[PhaseClock] = None,
+               critic_only: bool = False) -> dict[str, float]:
+        """One PPO update on `storage`; `critic_only`: the value loss alone (see
+        PPOConfig.critic_warmup_samples)."""
         cfg, model = self.cfg, self.model
         clock = clock or PhaseClock()
         stats = {"policy_loss": 0.0, "value_loss": 0.0, "kl": 0.0, "clip_fraction": 0.0}
@@ -110,7 +118,9 @@ class PPO:
             clipped = old_values + torch.clamp(values - old_values, -cfg.clip, cfg.clip)
             value_loss = torch.max((values - returns) ** 2, (clipped - returns) ** 2).mean()
             loss = policy_loss + cfg.value_coef * value_loss
-            if cfg.entropy_coef:
+            if critic_only:
+                loss = cfg.value_coef * value_loss
+            elif cfg.entropy_coef:
                 loss = loss - cfg.entropy_coef * model.entropy()
             clock.lap("update_forward")
             self.optimizer.zero_grad()
@@ -125,7 +135,7 @@ class PPO:
                 continue
             # The KL schedule reads only minibatches that were learned from.
             epoch_kl.append(float(kl))
-            if len(epoch_kl) == cfg.num_minibatches:
+            if len(epoch_kl) == cfg.num_minibatches and not critic_only:
                 self._adapt_learning_rate(sum(epoch_kl) / len(epoch_kl))
                 epoch_kl = []
             self.optimizer.step()

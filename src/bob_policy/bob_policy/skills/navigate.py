@@ -53,7 +53,7 @@ class NavigatePolicy:
     """A checked navigate policy folder."""
     folder: Path
     meta: dict
-    kind: str                   # amp | app
+    kind: str                   # amp | app (| prior_distill: the warm start, evaluation only)
     dataset: str                # the skill set (bob_sim config/skill_sets/ name or a YAML path)
     skills: tuple               # the dataset's skills ...
     clips: tuple                # ... and their clips
@@ -92,9 +92,12 @@ def resolve_navigate(policy: str = "") -> Path:
                             f"{[n for n in SHIPPED if n in shipped] or 'none yet'}); pass policy:=PATH") from None
 
 
-def check_navigate_policy(folder: Path) -> NavigatePolicy:
+def check_navigate_policy(folder: Path, warm_start: bool = False) -> NavigatePolicy:
     """The metadata, discriminator and dataset checks above (the weights are checked by
-    NavigateController when it loads them); a NavigateError says what is wrong."""
+    NavigateController when it loads them); a NavigateError says what is wrong.
+    `warm_start`: also accept the priors' warm start (`kind: prior_distill`, distilled
+    from the specialists into the prior's observation and action form, no discriminator
+    yet): `./bob eval-navigate` judges it like a prior; the app does not run it."""
     folder = Path(folder)
     where = f"navigate policy {folder}"
     try:
@@ -112,6 +115,10 @@ def check_navigate_policy(folder: Path) -> NavigatePolicy:
     if env.get("action_mode") != "absolute":
         raise NavigateError(f"{where}: its actions are {env.get('action_mode')!r}, a navigate policy's are absolute "
                             "PD targets (env.action_mode: absolute)")
+    if warm_start and meta.get("kind") == "prior_distill":
+        skills, clips = _check_dataset(env["dataset_starts"], where)
+        return NavigatePolicy(folder, meta, "prior_distill", env["dataset_starts"], skills, clips,
+                              _action_scale(env, meta, where))
     adv = meta.get("adversarial") or {}
     adv_cfg = run.get("adversarial") or {}
     if adv.get("kind") not in ("amp", "app") or not adv_cfg:
@@ -122,10 +129,15 @@ def check_navigate_policy(folder: Path) -> NavigatePolicy:
                             f"episodes started from {env['dataset_starts']!r}")
     _check_discriminator(folder, adv, adv_cfg, where)
     skills, clips = _check_dataset(env["dataset_starts"], where)
+    return NavigatePolicy(folder, meta, adv["kind"], env["dataset_starts"], skills, clips,
+                          _action_scale(env, meta, where))
+
+
+def _action_scale(env: dict, meta: dict, where: str) -> float:
     scale = float(env.get("action_scale", meta.get("action", {}).get("action_scale", 0.0)))
     if not (math.isfinite(scale) and scale > 0):
         raise NavigateError(f"{where}: action_scale {scale!r} is not a positive number")
-    return NavigatePolicy(folder, meta, adv["kind"], env["dataset_starts"], skills, clips, scale)
+    return scale
 
 
 def _check_discriminator(folder: Path, adv: dict, cfg: dict, where: str) -> None:

@@ -84,18 +84,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--backward-precision", choices=("float32", "bfloat16", "auto"), default=None,
                         help="override the config's ppo.backward_precision")
     parser.add_argument("--threads", type=int, default=None, help="torch and physics threads (default: the config's)")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                        help="override one config setting as `bob train --set` does, e.g. --set ppo.epochs=3")
     parser.add_argument("--out", type=Path, default=Path("results") / "bench_train.json")
     args = parser.parse_args(argv)
     path = args.config or args.config_path or DEFAULT_CONFIG
     runs = []
     for i in range(args.repeats):
-        cfg = TrainConfig.load(path)
+        try:
+            cfg = TrainConfig.load(path, tuple(args.set))
+        except (OSError, ValueError, TypeError) as exc:
+            print(f"bob bench train: {exc}", file=sys.stderr)
+            return 2
         if args.backward_precision:
             cfg.ppo.backward_precision = args.backward_precision
         if args.threads:
             cfg.run.torch_threads = cfg.run.physics_threads = args.threads
         print(f"[bench] {path}: {cfg.env.num_envs} worlds, {cfg.ppo.steps_per_env} steps per iteration, "
-              f"{args.iterations} iterations, backward {cfg.ppo.backward_precision} (run {i + 1} of {args.repeats})",
+              f"{args.iterations} iterations, {cfg.ppo.epochs} epochs, backward {cfg.ppo.backward_precision} (run {i + 1} of {args.repeats})",
               flush=True)
         runs.append(bench_once(cfg, args.iterations))
         r = runs[-1]
@@ -107,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     results = {"machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                            "bfloat16_in_hardware": cpu_has_bfloat16()},
                "date": time.strftime("%Y-%m-%d %H:%M:%S"), "config": str(path),
+               "overrides": list(args.set), "epochs": cfg.ppo.epochs,
                "worlds": cfg.env.num_envs, "backward_precision": cfg.ppo.backward_precision,
                "threads": {"torch": cfg.run.torch_threads, "physics": cfg.run.physics_threads or os.cpu_count()},
                "repeats": args.repeats, **{k: v for k, v in median.items() if k != "split"},

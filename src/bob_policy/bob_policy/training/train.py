@@ -284,7 +284,8 @@ class Trainer:
                                               cfg.ppo.num_minibatches, cfg.ppo.value_coef, clock)
             else:
                 self.ppo.apply_learning_rates()     # the KL-adapted rate (a distillation phase set its own)
-                stats = self.ppo.update(self.storage, clock)
+                stats = self.ppo.update(self.storage, clock,
+                                        critic_only=self.samples < cfg.ppo.critic_warmup_samples)
             if self.style is not None:
                 with clock("discriminator"):
                     stats.update(self.style.update())
