@@ -150,6 +150,32 @@ def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
     assert all(torch.isfinite(p).all() for p in model.parameters())
 
 
+def test_a_rollout_valued_in_one_pass_gives_the_returns_of_one_valued_step_by_step():
+    from bob_policy.ppo.storage import RolloutStorage
+    torch.manual_seed(0)
+    steps, worlds = 6, 5
+    obs, values = torch.randn(steps, worlds, 3), torch.randn(steps, worlds)
+    rewards, last = torch.rand(steps, worlds), torch.randn(worlds)
+    dones = (torch.rand(steps, worlds) < 0.3).float()
+    time_up = dones * (torch.rand(steps, worlds) < 0.5).float()
+    by_step, at_once = RolloutStorage(steps, worlds, 3, 2), RolloutStorage(steps, worlds, 3, 2)
+    for t in range(steps):
+        # the old way: the value known while acting, the time-up bootstrap added to the reward
+        by_step.add(obs[t], torch.zeros(worlds, 2), torch.zeros(worlds), values[t],
+                    rewards[t] + 0.95 * values[t] * time_up[t], dones[t])
+        at_once.add(obs[t], torch.zeros(worlds, 2), torch.zeros(worlds), None, rewards[t], dones[t], time_up[t])
+    at_once.set_values(values.reshape(-1))
+    for s in (by_step, at_once):
+        s.compute_returns(last, 0.95, 0.9)
+    assert torch.allclose(by_step.returns, at_once.returns) and torch.allclose(by_step.advantages, at_once.advantages)
+    assert time_up.any()                 # the bootstrap was exercised
+    plain = RolloutStorage(steps, worlds, 3, 2)
+    for t in range(steps):
+        plain.add(obs[t], torch.zeros(worlds, 2), torch.zeros(worlds), values[t], rewards[t], dones[t])
+    plain.compute_returns(last, 0.95, 0.9)
+    assert not torch.allclose(plain.returns, at_once.returns)
+
+
 def test_a_critic_warmup_update_moves_the_critic_and_nothing_of_the_actor():
     from bob_policy.ppo.algorithm import PPO, PPOConfig
     from bob_policy.ppo.storage import RolloutStorage
@@ -192,6 +218,11 @@ def test_a_strike_policy_warm_started_from_imitation_acts_like_it(tiny_run, tmp_
         warm_start(ActorCritic(n - 1, 28, (32, 32), (32, 32)), out / "latest", n - 1, joints)
     with pytest.raises(CheckpointError, match="needs"):
         warm_start(ActorCritic(n + 4, 28, (64, 64), (32, 32)), out / "latest", n + 4, joints)
+    own = {"mode": meta["action"]["mode"], "action_scale": meta["action"]["action_scale"]}
+    assert warm_start(ActorCritic(n, 28, (32, 32), (32, 32)), out / "latest", n, joints, own) == n
+    for other in ({**own, "mode": "absolute"}, {**own, "action_scale": 2 * own["action_scale"]}):
+        with pytest.raises(CheckpointError, match="other PD targets"):
+            warm_start(ActorCritic(n, 28, (32, 32), (32, 32)), out / "latest", n, joints, other)
 
 
 def test_a_strike_evaluation_counts_every_target_once(tmp_path):
@@ -441,3 +472,16 @@ def test_a_skill_without_an_expert_acts_on_its_own_and_is_left_out_of_the_regres
     with pytest.raises(ValueError, match="name the expert"):
         Trainer(_styles_config(tmp_path, {"experts": {"walk": None, "zombie_walk": None, "stealthy_walk": None}}),
                 tmp_path / "none")
+
+
+def test_a_set_override_is_read_as_the_settings_type_optional_ones_too(tmp_path):
+    """PyYAML reads `1e-4` as a string; a float setting whose default is None (the
+    critic's own rate) must be coerced like the others, or Adam fails mid-run."""
+    from bob_policy.training.train import TrainConfig
+    path = tmp_path / "walk.yaml"
+    path.write_text("env: {clip: deepmimic/walk}\n")
+    cfg = TrainConfig.load(path, ("ppo.critic_learning_rate=1e-4", "ppo.critic_warmup_samples=2e5", "ppo.epochs=3"))
+    assert cfg.ppo.critic_learning_rate == pytest.approx(1e-4) and isinstance(cfg.ppo.critic_learning_rate, float)
+    assert cfg.ppo.critic_warmup_samples == 2e5 and cfg.ppo.epochs == 3
+    with pytest.raises(ValueError, match="critic_learning_rate: cannot read 'fast' as float"):
+        TrainConfig.load(path, ("ppo.critic_learning_rate=fast",))

@@ -18,6 +18,7 @@ Bob's joints) and refuses a mismatch with a clear error.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -197,17 +198,27 @@ def load_optimizer(optimizer: torch.optim.Optimizer, folder: Path) -> bool:
     return True
 
 
-def warm_start(model: torch.nn.Module, folder: Path, num_obs: int, joint_names: list[str]) -> int:
+def warm_start(model: torch.nn.Module, folder: Path, num_obs: int, joint_names: list[str],
+               action: Optional[dict] = None) -> int:
     """Initialise `model` from another policy of the same shape that sees a prefix of
     its observations (an imitation policy under a strike policy: the task's numbers
     are appended). The extra inputs start with zero weights and unit statistics, so
     the warm-started policy acts exactly as its source until it learns to use them.
-    Returns the source's observation count."""
+    `action` ({"mode", "action_scale"}: the new run's) must be the source's: the same
+    numbers mean other PD targets under another mode or scale. Returns the source's
+    observation count."""
     meta = read_meta(folder)
     src_obs = meta.get("observation", {}).get("size")
     if not isinstance(src_obs, int) or src_obs > num_obs:
         raise CheckpointError(f"{folder}: a policy of {src_obs} observations cannot start one of {num_obs}")
     check_compatible(meta, src_obs, joint_names, str(folder))
+    if action is not None:
+        src = meta.get("action", {})
+        theirs = (src.get("mode", "residual"), src.get("action_scale"))
+        ours = (action.get("mode", "residual"), action.get("action_scale"))
+        if theirs[0] != ours[0] or not (isinstance(theirs[1], (int, float)) and math.isclose(theirs[1], ours[1])):
+            raise CheckpointError(f"{folder}: its actions are {theirs[0]} at scale {theirs[1]}, this run's are "
+                                  f"{ours[0]} at scale {ours[1]}: its outputs would mean other PD targets here")
     tensors = load_weights(folder)
     own = model.state_dict()
     for key, value in own.items():

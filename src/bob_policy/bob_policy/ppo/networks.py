@@ -139,7 +139,10 @@ class ActorCritic(nn.Module):
     def entropy(self) -> torch.Tensor:
         return self.log_std.sum() + (0.5 + LOG_SQRT_2PI) * self.log_std.numel()
 
-    def act(self, obs: torch.Tensor, deterministic: bool = False):
+    def act(self, obs: torch.Tensor, deterministic: bool = False, value: bool = True):
+        """The mean action (`deterministic`), or a sampled action, its log-probability and
+        the critic's value (None with `value=False`: the trainer values a whole rollout
+        in one pass after it, `RolloutStorage.set_values`)."""
         obs_n = self.normalizer(obs)
         mean = self.actor(obs_n)
         if deterministic:
@@ -147,7 +150,7 @@ class ActorCritic(nn.Module):
         noise = torch.randn_like(mean)
         action = mean + self.log_std.exp() * noise
         log_prob = -0.5 * noise.square().sum(-1) - (self.log_std.sum() + LOG_SQRT_2PI * mean.shape[-1])
-        return action, log_prob, self.critic(obs_n).squeeze(-1)
+        return action, log_prob, self.critic(obs_n).squeeze(-1) if value else None
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         return self.critic(self.normalizer(obs)).squeeze(-1)

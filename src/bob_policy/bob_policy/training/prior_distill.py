@@ -275,7 +275,8 @@ class PriorDistillRun:
         if resume:
             self._resume(self.out / "latest" if resume is True else Path(resume))
         elif init is not None:
-            warm_start(self.model, init, prior_env.num_obs, list(prior_env.layout.joint_names))
+            warm_start(self.model, init, prior_env.num_obs, list(prior_env.layout.joint_names),
+                       {"mode": self.prior.env.action_mode, "action_scale": self.prior.env.action_scale})
             self.model.log_std.data.fill_(float(np.log(p.init_std)))
             print(f"[prior_distill] student starts from {init}", flush=True)
         from torch.utils.tensorboard import SummaryWriter

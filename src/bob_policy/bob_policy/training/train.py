@@ -160,7 +160,8 @@ class Trainer:
         if resume:
             self._resume(self.out / "latest" if resume is True else Path(resume))
         elif init is not None:
-            n = warm_start(self.model, init, self.env.num_obs, list(self.env.layout.joint_names))
+            n = warm_start(self.model, init, self.env.num_obs, list(self.env.layout.joint_names),
+                           {"mode": cfg.env.action_mode, "action_scale": cfg.env.action_scale})
             print(f"[train] warm start from {init} ({n} of {self.env.num_obs} observations)", flush=True)
         from torch.utils.tensorboard import SummaryWriter
         self.tb = SummaryWriter(str(self.out / "tb"))
@@ -243,7 +244,7 @@ class Trainer:
             with torch.no_grad():
                 for _ in range(cfg.ppo.steps_per_env):
                     with clock("act"):
-                        action, log_prob, value = model.act(obs)
+                        action, log_prob, _ = model.act(obs, value=False)
                         if distilling:
                             action = self.distiller.act(obs, action, self.samples)
                     physics = env.world.physics_seconds
@@ -257,10 +258,9 @@ class Trainer:
                     clock.add("physics", env.world.physics_seconds - physics)
                     clock.add("env", physics - env.world.physics_seconds)   # "env": all of the step but physics
                     with clock("storage"):
-                        r = torch.as_tensor(reward, dtype=torch.float32)
-                        # Time limits are not failures: bootstrap them with the current value.
-                        r = r + cfg.ppo.gamma * value * torch.as_tensor(info["time_up"], dtype=torch.float32)
-                        self.storage.add(obs, action, log_prob, value, r, torch.as_tensor(done, dtype=torch.float32))
+                        self.storage.add(obs, action, log_prob, None, torch.as_tensor(reward, dtype=torch.float32),
+                                         torch.as_tensor(done, dtype=torch.float32),
+                                         torch.as_tensor(info["time_up"], dtype=torch.float32))
                         obs = torch.as_tensor(next_obs, dtype=torch.float32)
                     with clock("logging"):
                         rewards.append(reward.mean())
@@ -273,8 +273,13 @@ class Trainer:
                         ep_len[done] = 0
                         for k, v in info["terms"].items():
                             terms[k] = terms.get(k, 0.0) + float(v.mean()) / cfg.ppo.steps_per_env
-                with clock("act"):
-                    last_values = model.value(obs)
+                # The critic values the whole rollout in one pass, on every torch thread while
+                # the physics rests: a tenth of what 32 small passes beside it cost.
+                with clock("values"):
+                    torch.set_num_threads(cfg.run.torch_threads)
+                    values = model.value(torch.cat([self.storage.obs.reshape(-1, env.num_obs), obs]))
+                    self.storage.set_values(values[:-env.num_envs])
+                    last_values = values[-env.num_envs:]
             with clock("gae"):
                 self.storage.compute_returns(last_values, cfg.ppo.gamma, cfg.ppo.lam)
             collect = time.monotonic() - t0

@@ -7,9 +7,19 @@ each value to the type of the field's default.
 from __future__ import annotations
 
 import dataclasses
+import typing
 from typing import Any, TypeVar
 
 T = TypeVar("T")
+
+
+def _scalar_of(hint: Any) -> Any:
+    """A stand-in default for an `Optional[float]` (or int, bool) field whose default is
+    None, so that its values are coerced too (`1e-4` from YAML is a string)."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if typing.get_origin(hint) is typing.Union and len(args) == 1 and args[0] in (bool, int, float):
+        return args[0]()
+    return None
 
 
 def _coerce(value: Any, default: Any, where: str) -> Any:
@@ -33,6 +43,10 @@ def _coerce(value: Any, default: Any, where: str) -> Any:
 
 def from_mapping(cls: type[T], data: dict, where: str, **overrides: Any) -> T:
     fields = {f.name: f for f in dataclasses.fields(cls)}
+    try:
+        hints = typing.get_type_hints(cls)
+    except (NameError, TypeError):          # an annotation this module cannot resolve: no hints
+        hints = {}
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise ValueError(f"{where}: unknown settings {unknown}; known: {sorted(fields)}")
@@ -41,6 +55,8 @@ def from_mapping(cls: type[T], data: dict, where: str, **overrides: Any) -> T:
         f = fields[name]
         default = f.default if f.default is not dataclasses.MISSING else (
             f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+        if default is None:
+            default = _scalar_of(hints.get(name))
         values[name] = _coerce(value, default, f"{where}.{name}")
     values.update(overrides)
     return cls(**values)
