@@ -105,17 +105,6 @@ def eval_env_config(meta: dict, worlds: int, seed: int):
                              tasks=tasks)
 
 
-def _reset_on(env, starts: dict) -> np.ndarray:
-    """Reset every world on the given dataset starts ({"frame", "skill"}) instead of
-    training's random ones: the reference source's draw answers with them once."""
-    ref = env.reference
-    ref.sample = lambda rng, n: {k: np.array(v) for k, v in starts.items()}
-    try:
-        return env.reset()
-    finally:
-        del ref.sample
-
-
 class _Batch:
     """One batch of worlds, one goal each: what happened to it, step by step."""
 
@@ -192,7 +181,7 @@ def evaluate_navigate(folder: Path, goal_set: GoalSet = GoalSet(), worlds: int =
         for b0 in range(0, n, worlds):
             ids = np.arange(b0, min(n, b0 + worlds))
             pad = np.concatenate([ids, np.full(worlds - len(ids), ids[-1])])     # spare worlds repeat the last goal
-            obs = _reset_on(env, {"frame": drawn["frame"][pad], "skill": drawn["skill"][pad]})
+            obs = env.reset_on({"frame": drawn["frame"][pad], "skill": drawn["skill"][pad]})
             bob = env.bob_state()
             pelvis = np.array(bob["root_pos"])
             heading0 = heading(bob["root_quat"])

@@ -196,7 +196,13 @@ class ImitationEnv:
 
     def reset_at(self, frames: np.ndarray) -> np.ndarray:
         """Start every world on a given reference frame (deterministic evaluation)."""
-        self._reset_worlds(np.arange(self.num_envs), np.asarray(frames, dtype=np.int64))
+        return self.reset_on({"frame": frames})
+
+    def reset_on(self, start: dict) -> np.ndarray:
+        """Start every world on given starts instead of drawn ones: {"frame": (N,)} and,
+        for a reference of several clips or a dataset, {"skill": (N,)} (deterministic
+        evaluation on a fixed set)."""
+        self._reset_worlds(np.arange(self.num_envs), {k: np.array(v) for k, v in start.items()})
         return self.observe()
 
     def step(self, actions: np.ndarray, auto_reset: bool = True):
@@ -273,16 +279,14 @@ class ImitationEnv:
         a = min(1.0, self.samples / max(c.episode_anneal_samples, 1.0))
         return int(round((c.episode_start_s + a * (c.episode_end_s - c.episode_start_s)) / self.world.control_dt))
 
-    def _reset_worlds(self, idx: np.ndarray, frames: Optional[np.ndarray] = None) -> None:
+    def _reset_worlds(self, idx: np.ndarray, start: Optional[dict] = None) -> None:
         """Reference state initialisation: each world starts on a random frame of the clip
-        (or, for a share of them, in a state another skill hands over)."""
+        (or, for a share of them, in a state another skill hands over), or on `start`."""
         handover = np.zeros(idx.size, dtype=bool)
-        if frames is None:
+        if start is None:
             start = self.reference.sample(self.rng, idx.size)
             if self.transitions is not None:
                 handover = self.rng.random(idx.size) < self.cfg.transitions.fraction
-        else:
-            start = {"frame": frames}
         frames = start["frame"] = np.array(start["frame"], dtype=np.int64)
         state = self.reference.start_state(start)
         if handover.any():
