@@ -66,7 +66,6 @@ import yaml
 from bob_sim.core.config import from_mapping
 from bob_sim.envs.imitation import ImitationEnv
 from bob_sim.envs.multi_clip import SkillSet
-from bob_sim.envs.rotations import heading, rotate_yaw
 
 from ..checkpoints.checkpoint import (CheckpointError, check_compatible, load_into, load_optimizer, read_history, read_meta,
                          save_checkpoint, warm_start)
@@ -157,7 +156,7 @@ class HindsightGoals:
 
     def goals(self) -> np.ndarray:
         ref, lay = self.env.reference, self.env.layout
-        ahead = ref._placed(ref.frame + self.ahead)["root_pos"][:, :2]     # noqa: SLF001 (the source's placement)
+        ahead = ref.placed(ref.frame + self.ahead)["root_pos"][:, :2]
         if self.distance is None:
             return ahead
         root = self.env.world.qpos[:, lay.root_qpos:lay.root_qpos + 2]
@@ -170,15 +169,7 @@ class HindsightGoals:
 def resync(env: ImitationEnv, idx: np.ndarray) -> None:
     """Worlds `idx` take up their selected clip again on the frame nearest Bob's pose, the
     reference turned and shifted onto him (what a skill switch does, without the switch)."""
-    ref, bob = env.reference, env.bob_state()
-    for c in np.unique(ref.skill[idx]):
-        w = idx[ref.skill[idx] == c]
-        frame, _ = ref.matchers[c].nearest(bob["body_pos"][w], bob["root_pos"][w], bob["root_quat"][w],
-                                           bob["root_lin_vel"][w])
-        track = ref.tracks[c]
-        ref.turn[w] = heading(bob["root_quat"][w]) - heading(track.root_quat[frame])
-        ref.shift[w, :2] = bob["root_pos"][w, :2] - rotate_yaw(ref.turn[w], track.root_pos[frame])[:, :2]
-        ref.frame[w] = frame
+    env.reference.take_up(idx, env.reference.skill[idx], env.bob_state())
 
 
 class LabelBuffer:

@@ -166,7 +166,7 @@ class MultiClipReference:
         i = np.where(self.loop[skill], frame % n, np.minimum(frame, n - 1))
         return np.where(self.loop[skill], i / n, i / np.maximum(n - 1, 1))
 
-    def _placed(self, frame: np.ndarray, idx=slice(None)) -> dict:
+    def placed(self, frame: np.ndarray, idx=slice(None)) -> dict:
         """The selected clips' reference at `frame` for worlds `idx`, carried by their cycles
         and placed by each world's placement."""
         skill = self.skill[idx]
@@ -221,11 +221,11 @@ class MultiClipReference:
         return self._data["joint_pos"][rows]
 
     def state(self) -> dict:
-        return self._placed(self.frame)
+        return self.placed(self.frame)
 
     def next_targets(self) -> dict:
         """What the observation shows: phase, and the next frame's joints and placed root."""
-        nxt = self._placed(self.frame + 1)
+        nxt = self.placed(self.frame + 1)
         return {"phase": self.phase(self.frame, self.skill), "joint_pos": nxt["joint_pos"],
                 "root_pos": nxt["root_pos"], "root_quat": nxt["root_quat"]}
 
@@ -241,6 +241,21 @@ class MultiClipReference:
         """Never: a one-shot clip at its end hands over to another skill (`select`)."""
         return np.zeros(self.frame.shape, dtype=bool)
 
+    def take_up(self, idx: np.ndarray, skills: np.ndarray, bob: dict) -> None:
+        """Worlds `idx` take up clips `skills` on the frame nearest Bob's pose (`bob`:
+        `ImitationEnv.bob_state()`), turned and shifted onto him: the original's sync of
+        root position and heading at a switch (the hold is the caller's)."""
+        idx, skills = np.asarray(idx), np.asarray(skills)
+        for c in np.unique(skills):
+            w = idx[skills == c]
+            frame, _ = self.matchers[c].nearest(bob["body_pos"][w], bob["root_pos"][w], bob["root_quat"][w],
+                                                bob["root_lin_vel"][w])
+            track = self.tracks[c]
+            self.turn[w] = heading(bob["root_quat"][w]) - heading(track.root_quat[frame])
+            self.shift[w, :2] = bob["root_pos"][w, :2] - rotate_yaw(self.turn[w], track.root_pos[frame])[:, :2]
+            self.shift[w, 2] = 0.0
+            self.skill[w], self.frame[w] = c, frame
+
     def after_step(self, rng: np.random.Generator, bob: dict) -> np.ndarray:
         """After a step: worlds whose selection is due (or whose one-shot clip ended) take
         up another skill, on the frame nearest Bob's pose, placed on Bob. Returns them."""
@@ -254,15 +269,7 @@ class MultiClipReference:
         if due.size == 0:
             return due
         new = (self.skill[due] + rng.integers(1, self.num_skills, size=due.size)) % self.num_skills
-        for j, w in enumerate(due):
-            c = int(new[j])
-            f, _ = self.matchers[c].nearest(bob["body_pos"][w], bob["root_pos"][w], bob["root_quat"][w],
-                                            bob["root_lin_vel"][w])
-            track = self.tracks[c]
-            turn = float(heading(bob["root_quat"][w]) - heading(track.root_quat[int(f)]))
-            placed = rotate_yaw(np.array(turn), track.root_pos[int(f)])
-            self.skill[w], self.frame[w], self.turn[w] = c, int(f), turn
-            self.shift[w] = [bob["root_pos"][w, 0] - placed[0], bob["root_pos"][w, 1] - placed[1], 0.0]
+        self.take_up(due, new, bob)
         self.hold[due] = self._hold_steps(rng, due.size)
         self.changed[due] = True
         return due
