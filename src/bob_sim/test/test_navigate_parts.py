@@ -2,6 +2,7 @@
 goals placed and judged by the simulator's monitor (bob_sim.core.tasks), `navigate` script
 actions (bob_sim.core.script) and each goal's outcome from a run's events (bob_sim.evaluation.timeline)."""
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -159,3 +160,16 @@ def test_the_launch_file_runs_the_app_definition():
     from bob_sim.apps.definitions import APPS
     launch = Path(__file__).resolve().parents[1] / "launch" / "app_navigate.launch.py"
     assert 'launch_description(APPS["navigate"])' in launch.read_text() and "navigate" in APPS
+
+
+@pytest.mark.parametrize("app,args,message", [
+    ("navigate", {"recover_after_fall": "soon"}, "recover_after_fall:=soon: a number of seconds >= 0"),
+    ("navigate", {"max_goal_distance": "0"}, "max_goal_distance:=0: a number of metres > 0"),
+    ("navigate", {"max_goal_distance": "inf"}, "max_goal_distance:=inf: a number of metres > 0"),
+    ("styles", {"recover_after_fall": "-1"}, "recover_after_fall:=-1: a number of seconds >= 0"),
+    ("styles", {"recover_after_fall": "nan"}, "recover_after_fall:=nan: a number of seconds >= 0"),
+])
+def test_an_app_refuses_a_number_argument_that_is_not_one_before_any_node_starts(app, args, message):
+    from bob_sim.apps.definitions import APPS
+    with pytest.raises(ValueError, match=re.escape(message)):
+        APPS[app].nodes(args)

@@ -2,7 +2,8 @@
 
 In one run, on the same model and world count:
 - bound: physics only, `mujoco.rollout` of all worlds for a whole rollout in one
-  call (no Python between steps), in control steps (samples) per second;
+  call (no Python between steps), in control steps (samples) per second, the median
+  of three such calls;
 - env: the environment alone (physics per control step, observations, rewards,
   resets) with zero actions;
 - loop: full PPO iterations (acting, environment, GAE, updates), with the split of
@@ -35,15 +36,20 @@ from .train import TrainConfig, Trainer
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent.parent / "config" / "train" / "walk.yaml"
 
 
-def physics_bound(world, control_steps: int) -> float:
+def physics_bound(world, control_steps: int, repeats: int = 3) -> float:
+    """Samples per second of the physics alone: the median of `repeats` timed rollouts
+    (one alone swings by 15 % between calls here, more than the loop's own changes)."""
     m, n = world.model, world.num_worlds
     ctrl = np.zeros((n, control_steps * world.substeps, m.nu))
     datas = [mujoco.MjData(m) for _ in range(world.nthread)]
+    rates = []
     with rollout.Rollout(nthread=world.nthread) as r:
         r.rollout([m] * n, datas, world.state.copy(), ctrl)
-        start = time.perf_counter()
-        r.rollout([m] * n, datas, world.state.copy(), ctrl)
-        return n * control_steps / (time.perf_counter() - start)
+        for _ in range(repeats):
+            start = time.perf_counter()
+            r.rollout([m] * n, datas, world.state.copy(), ctrl)
+            rates.append(n * control_steps / (time.perf_counter() - start))
+    return float(np.median(rates))
 
 
 def bench_once(cfg: TrainConfig, iterations: int) -> dict:

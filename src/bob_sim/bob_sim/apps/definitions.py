@@ -7,6 +7,7 @@ where `launch` is not installed) build the running graph from these definitions.
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 from dataclasses import dataclass, field
 from typing import Callable
@@ -114,6 +115,26 @@ def _port(text: str) -> int:
     return port
 
 
+def _number(args: dict[str, str], name: str, what: str, low: float = 0.0, low_included: bool = True) -> float:
+    """A launch argument read as a finite number >= `low` (> `low`), or a ValueError
+    naming it: `recover_after_fall:=soon: a number of seconds >= 0`."""
+    try:
+        value = float(args[name])
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and (value >= low if low_included else value > low)):
+        raise ValueError(f"{name}:={args[name]}: a number of {what} {'>=' if low_included else '>'} {low:g}")
+    return value
+
+
+def _script_arg(example: str, what: str) -> AppArg:
+    return AppArg("script", "", f"scripted run: {what} at simulated times (a name in bob_sim's config/scripts/, "
+                                f"e.g. {example}, or a YAML path); empty: none")
+
+
+STATS_ARG = AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits")
+
+
 def _playback(args: dict[str, str]) -> list[NodeSpec]:
     nodes = _common_nodes(args, {"reference_clip": args["clip"], "root_mode": args["root_mode"],
                                  "reset_mode": "clip"})
@@ -207,19 +228,15 @@ STRIKE = App(
         AppArg("root_mode", "auto", "free (full physics), reference (root carried on the running skill's "
                                     "reference), or auto: carried while a clip-tracking stand-in runs, "
                                     "free physics while a trained policy does"),
-        AppArg("script", "", "scripted run: selections and targets at simulated times (a name in bob_sim's "
-                             "config/scripts/, e.g. strike_demo, or a YAML path); empty: none"),
-        AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),
+        _script_arg("strike_demo", "selections and targets"),
+        STATS_ARG,
     ),
     build=_strike,
 )
 
 
 def _styles(args: dict[str, str]) -> list[NodeSpec]:
-    try:
-        recover = float(args["recover_after_fall"])
-    except ValueError:
-        raise ValueError(f"recover_after_fall:={args['recover_after_fall']}: a number of seconds >= 0") from None
+    recover = _number(args, "recover_after_fall", "seconds")
     # Refused here, before a node starts, when the policy's skill set is not the app's.
     clip = ask_policy_package("styles", policy=args["policy"], skill_set=args["skill_set"],
                               initial_skill=args["initial_skill"], recover_after_fall=recover)["reference_clip"]
@@ -245,23 +262,16 @@ STYLES = App(
         AppArg("initial_skill", "", "skill to start with (default: the skill set's first)"),
         AppArg("recover_after_fall", "2.0", "simulated s Bob lies fallen before he is put back on his feet "
                                             "on the initial skill (0: never)"),
-        AppArg("script", "", "scripted run: selections at simulated times (a name in bob_sim's config/scripts/, "
-                             "e.g. styles_demo, or a YAML path); empty: none"),
-        AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),
+        _script_arg("styles_demo", "selections"),
+        STATS_ARG,
     ),
     build=_styles,
 )
 
 
 def _navigate(args: dict[str, str]) -> list[NodeSpec]:
-    try:
-        recover = float(args["recover_after_fall"])
-        reach = float(args["max_goal_distance"])
-    except ValueError:
-        raise ValueError(f"recover_after_fall:={args['recover_after_fall']}, max_goal_distance:="
-                         f"{args['max_goal_distance']}: numbers (s >= 0, m > 0)") from None
-    if not (recover >= 0 and 0 < reach < float("inf")):
-        raise ValueError(f"recover_after_fall:={recover:g} must be >= 0 and max_goal_distance:={reach:g} > 0")
+    recover = _number(args, "recover_after_fall", "seconds")
+    reach = _number(args, "max_goal_distance", "metres", low_included=False)
     # Refused here, before a node starts, when the folder is not a complete navigate policy.
     plan = ask_policy_package("navigate", policy=args["policy"], initial_skill=args["initial_skill"])
     clip, folder = plan["reference_clip"], plan["folder"]
@@ -291,9 +301,8 @@ NAVIGATE = App(
                "m from Bob's pelvis: a goal farther away (or off the floor) is REJECTED"),
         AppArg("recover_after_fall", "2.0", "simulated s Bob lies fallen before he is put back on his feet where "
                                             "he fell (0: never)"),
-        AppArg("script", "", "scripted run: navigate goals at simulated times (a name in bob_sim's config/scripts/, "
-                             "e.g. navigate_demo, or a YAML path); empty: none"),
-        AppArg("stats", "", "file the policy node writes its latency statistics to (JSON) when it exits"),
+        _script_arg("navigate_demo", "navigate goals"),
+        STATS_ARG,
     ),
     build=_navigate,
 )
