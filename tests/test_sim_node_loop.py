@@ -127,3 +127,24 @@ def test_tf_reaches_a_viewer_that_joins_mid_run(ros, start_node):
     assert ros.spin_until(lambda: len(tfs) > 3), "a late /tf subscriber got no transforms"
     frames = {t.child_frame_id for t in tfs[-1].transforms}
     assert "pelvis" in frames and any(f.startswith("reference/") for f in frames)
+
+
+def test_lockstep_waits_for_a_late_reference_longer_than_its_resend(ros, start_node):
+    """A reference late on loaded cores must still be taken in: the simulator re-sends
+    its state every `lockstep_resend` s but steps without the reference only after
+    `reference_timeout` s (before, it stepped after one resend, and two runs of one
+    script diverged at load 15)."""
+    start_node("bob_sim", "sim_node", "bob_sim", mode="lockstep", reference_clip="deepmimic/walk",
+               root_mode="skill", min_subscribers=1, lockstep_resend=0.2, reference_timeout=3.0)
+    n = ros.node
+    states = []
+    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
+    cmd = n.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
+    assert ros.spin_until(lambda: states), "no state from the simulation node"
+    first = states[-1]
+    cmd.publish(JointCommand(step=first.step, positions=[0.0] * 28, after_reference=True))
+    ros.spin_until(lambda: states[-1].step > first.step, timeout=1.5)
+    assert states[-1].step == first.step, "stepped without the reference after a resend or two"
+    assert len([s for s in states if s.step == first.step]) >= 3, "the state was not re-sent while waiting"
+    assert ros.spin_until(lambda: states[-1].step == first.step + 1, timeout=10), \
+        "never stepped without a reference that does not come"

@@ -14,7 +14,9 @@ recorder) are built only while something subscribes to them.
 Modes:
 - lockstep: one control step per command whose `step` matches the state it
   answers; reproducible whatever the machine's speed. The last state is
-  re-sent every `lockstep_resend` s while no command comes (late controllers).
+  re-sent every `lockstep_resend` s while no command comes (late controllers);
+  a command that follows a skill change's reference waits for it up to
+  `reference_timeout` s.
   Nodes named in `wait_for_done` (the script node) are waited for too: the
   next step comes once each has sent its StepDone for the state (a node that
   goes away is no longer waited for).
@@ -102,6 +104,11 @@ class SimNode(Node):
         self.declare_parameter("duration", 0.0)          # simulated seconds; 0 runs until stopped
         self.declare_parameter("realtime_factor", 1.0)
         self.declare_parameter("lockstep_resend", 0.5)   # wall seconds
+        # Lock-step waits up to this long (wall s) for a command's reference (a skill
+        # change's, `after_reference`) before stepping without it. It is the one case a
+        # lock-step run's course depends on wall-clock time, so the wait is long: a
+        # reference late on loaded cores must still be taken in (0.5 s was not, at load 15).
+        self.declare_parameter("reference_timeout", 10.0)
         self.declare_parameter("publish_reference", True)
         # Lock-step waits (up to `wait_timeout` wall s) for this many /bob/state
         # subscribers (controller, recorder) before its first step, so no step is missed.
@@ -109,7 +116,7 @@ class SimNode(Node):
         # ... and for these nodes by name (comma-separated): other listeners (a test, a
         # benchmark) must not make the count while the app's own nodes are still starting.
         self.declare_parameter("wait_for", "")
-        self.declare_parameter("wait_timeout", 20.0)
+        self.declare_parameter("wait_timeout", 60.0)   # a node starting slowly on loaded cores is still waited for
         # Lock-step also waits for these nodes' StepDone (comma-separated names): a script
         # node outside the loop would otherwise trail a fast simulator by seconds.
         self.declare_parameter("wait_for_done", "")
@@ -190,6 +197,7 @@ class SimNode(Node):
         self._done_alive: set[str] = set()               # of those, the ones seen publishing
         self._commanded = -1                             # the step whose command is in (lock-step)
         self._needs_reference = False                    # ... and that command follows a reference
+        self._reference_wait_since: Optional[float] = None   # wall time the reference has been waited for since
         # Which state the last reference answered: a serial that every new state (a step,
         # a reset, Bob put on a reference and that state sent again) moves on, so a
         # command after a reference waits for one sent on its own state.
@@ -262,6 +270,7 @@ class SimNode(Node):
                 return      # a stale or duplicate answer: lock-step ignores it
             self._commanded = msg.step
             self._needs_reference = msg.after_reference
+            self._reference_wait_since = time.monotonic() if msg.after_reference else None
             self._step_if_ready()
 
     def _controller_answers(self) -> bool:
@@ -526,15 +535,18 @@ class SimNode(Node):
             self._started = True
             self.publish_all()
             return
-        if self.mode == "lockstep" and now - self._last_publish_wall > float(
-                self.get_parameter("lockstep_resend").value):
-            if self._needs_reference and self._commanded == self.sim.step_count:
-                # Its reference never came (refused as another episode's): step on the command.
-                self.get_logger().warning(f"step {self.sim.step_count}: the command's reference did not "
-                                          "arrive; stepping without it")
-                self._needs_reference = False
-                self._step_if_ready()
-                return
+        if self.mode != "lockstep":
+            return
+        since = self._reference_wait_since
+        if (self._needs_reference and self._commanded == self.sim.step_count and since is not None
+                and now - since > float(self.get_parameter("reference_timeout").value)):
+            # Its reference never came (refused as another episode's, lost): step on the command.
+            self.get_logger().warning(f"step {self.sim.step_count}: the command's reference did not arrive in "
+                                      f"{now - since:.1f} s; stepping without it")
+            self._needs_reference, self._reference_wait_since = False, None
+            self._step_if_ready()
+            return
+        if now - self._last_publish_wall > float(self.get_parameter("lockstep_resend").value):
             self.publish_state()
 
     def _missing_subscribers(self) -> list[str]:
