@@ -24,7 +24,7 @@ env:
     weight_ramp_samples: 0.5e6   # the source already punches: ramp the new rule in briefly
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
-  epochs: 5
+  epochs: 3                 # 3 since 2026-12-18 (5 before): the same walk per sample, 17 % faster (docs/benchmarks.md)
   num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
   gamma: 0.95              # the punch lands within 1 s of any start; the task reward is dense
   lam: 0.95

@@ -9,7 +9,7 @@ env:
   episode_anneal_samples: 5.0e6
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
-  epochs: 5
+  epochs: 3                 # 3 since 2026-12-18 (5 before): the same walk per sample, 17 % faster (docs/benchmarks.md)
   num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
   gamma: 0.95
   lam: 0.95

@@ -39,7 +39,7 @@ env:
       weight: 1.0               # the env's reward is the task's; the trainer blends in the style
 ppo:
   steps_per_env: 32
-  epochs: 5
+  epochs: 3                 # 3 since 2026-12-18 (5 before): the same walk per sample, 17 % faster (docs/benchmarks.md)
   num_minibatches: 2
   gamma: 0.99               # DeepMimic's for tasks
   lam: 0.95

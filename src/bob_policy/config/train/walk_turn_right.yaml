@@ -13,7 +13,7 @@ env:
   fall_bodies: all_but_feet  # DESIGN.md's fall: hands down ends it (the zombie learned to stand on all fours)
 ppo:
   steps_per_env: 32         # 4096 samples per iteration
-  epochs: 5
+  epochs: 3                 # 3 since 2026-12-18 (5 before): the same walk per sample, 17 % faster (docs/benchmarks.md)
   num_minibatches: 2        # 2048 per minibatch: large batches are far cheaper per sample on a CPU
   gamma: 0.95
   lam: 0.95
