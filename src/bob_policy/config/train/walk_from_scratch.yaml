@@ -1,9 +1,9 @@
 # Imitate DeepMimic's walk from scratch, no handover starts: how the first shipped walk
 # began (3.56 M samples, 2.1 cm root-relative, no fall in 20 episodes of 20 s). It is the
 # yardstick that a change to the training loop keeps samples worth as much
-# (docs/benchmarks.md, Training loop):
+# (docs/benchmarks.md, Training loop; with 3 PPO epochs: 2.29 cm, no fall):
 #   ./bob train src/bob_policy/config/train/walk_from_scratch.yaml
-#   ./bob eval runs/train/walk_from_scratch/latest
+#   ./bob eval runs/train/walk_from_scratch/latest --episodes 20 --seconds 20
 name: walk_from_scratch
 env:
   clip: deepmimic/walk
