@@ -22,6 +22,7 @@ VERBS = {
     "eval": ("bob_policy.evaluation.policy_eval", "deterministic episodes of a policy: tracking error, survival (JSON, video)"),
     "strike-check": ("bob_policy.evaluation.strike_check", "how much of a strike task's targets the clip alone hits, per distance"),
     "eval-switches": ("bob_policy.evaluation.switch_eval", "the policy set's skill switches and strikes in full physics (JSON)"),
+    "eval-approach": ("bob_policy.evaluation.approach_eval", "strike goals anywhere: walking over, then striking, in full physics (JSON + plot)"),
     "eval-styles": ("bob_policy.evaluation.styles_eval", "a multi-skill policy: per skill, per switch, recognition (JSON + plot)"),
     "eval-navigate": ("bob_policy.evaluation.navigate_eval", "a navigate policy on fixed goals: success, falls, stops (JSON + plot)"),
     "clips": ("bob_retarget.cli.clips_cli", "list the shipped clips; import DeepMimic motions"),

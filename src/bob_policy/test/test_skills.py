@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import yaml
 
-from bob_policy.skills.manager import SelectionError, SkillState, StrikeInput, parse_selection
+from bob_policy.skills.manager import SelectionError, SkillManager, SkillState, StrikeInput, parse_selection
 from bob_policy.skills.policy_sets import PolicySet, PolicySetError, SkillSpec, load_policy_set, resolve_skill
 from bob_policy.skills.skill_controllers import PolicySkill, load_skills
 from bob_policy.skills.skill_loop import SkillLoop
 from bob_sim.core.placement import Placement
 from bob_sim.core.strike_points import next_strike
-from bob_sim.core.tasks import EventType
+from bob_sim.core.tasks import EventType, GoalType
 from bob_sim.envs.rotations import heading
 
 DT = 1.0 / 30.0
@@ -28,7 +28,7 @@ STAND_INS = {
     ]}
 
 
-@pytest.mark.parametrize("name", ["strike", "strike_kick_stand_in"])
+@pytest.mark.parametrize("name", ["strike", "strike_kick_stand_in", "strike_approach"])
 def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
     pset = load_policy_set(name)
     assert pset.names[:2] == ["walk", "spinkick"] and pset.initial == "walk"
@@ -51,6 +51,12 @@ def test_the_shipped_policy_sets_load_and_their_policies_resolve(name):
     ({"recover_after_fall": "soon"}, "recover_after_fall must be"),
     ({"skills": [{"name": "a", "use": ["x"], "leave_speed_error": 0}]}, "leave_speed_error must be a speed"),
     ({"skills": [{"name": "a", "use": ["x"], "resync_drift": "far"}]}, "resync_drift must be a distance"),
+    ({"approach": {"walk": "walk", "left": "walk"}}, r"approach: needs the skills \['right'\]"),
+    ({"approach": {"walk": "walk", "left": "walk", "right": "fly"}}, "approach: right 'fly' is not a skill of the set"),
+    ({"approach": {"walk": "walk", "left": "spinkick", "right": "walk"}}, "left 'spinkick' is not a walking skill"),
+    ({"approach": {"walk": "walk", "left": "walk", "right": "walk", "band_deg": 200}}, "band_deg must be a number"),
+    ({"approach": {"walk": "walk", "left": "walk", "right": "walk", "reach": "near"}}, "reach must be a number"),
+    ({"approach": {"walk": "walk", "left": "walk", "right": "walk", "speed": 2}}, "approach: unknown keys"),
 ])
 def test_a_bad_policy_set_says_why(change, message):
     with pytest.raises(PolicySetError, match=message):
@@ -534,3 +540,68 @@ def test_a_state_waits_for_the_goal_it_names_and_for_the_end_of_the_goal_it_no_l
     clock[0] += TaskSync.MAX_WAIT_S
     assert sync.wait_for("lost", None) == "late"
     assert sync.wait_for("lost", None) == ""                 # and not again
+
+
+def _approach_loop():
+    from dataclasses import replace
+    from bob_policy.skills.skill_loop import SkillLoop
+    loop = SkillLoop(replace(load_policy_set("strike_approach"), recover_after_fall=0.0))
+    loop.run(1.0)
+    return loop
+
+
+def _around(loop, forward: float, left: float, z: float = 1.3) -> np.ndarray:
+    s = loop.state()
+    h = float(heading(np.asarray(s.root_quat)[None])[0])
+    return np.array([s.root_pos[0] + forward * np.cos(h) - left * np.sin(h),
+                     s.root_pos[1] + forward * np.sin(h) + left * np.cos(h), z])
+
+
+def test_a_strike_goal_out_of_reach_is_walked_over_to_turning_toward_it_then_struck():
+    """strike_approach: a target 4 m behind Bob is turned toward (the way to it is more
+    than band_deg off his heading), and struck by the punch once he is there; a set
+    without `approach` sends the same goal to the punch at once."""
+    loop = _approach_loop()
+    m = loop.manager
+    assert m.approach is not None
+    target = _around(loop, -4.0, 0.5)
+    assert loop.goal("right_hand", target, goal_id="behind", timeout=20.0) is None
+    assert m.wanted == "walk"                   # nothing switches before the next state
+    loop.run(1.0 / 30)
+    assert m.wanted in ("turn_left", "turn_right")
+    struck = loop.run(20.0, until=lambda: m.current == "punch")
+    assert struck, "the punch never took over"
+    s = loop.state()
+    assert np.linalg.norm(target[:2] - s.root_pos[:2]) < 2.0       # he walked over first
+    ran = loop.skills()
+    assert ran.index("punch") > max(ran.index("turn_left") if "turn_left" in ran else -1,
+                                    ran.index("turn_right") if "turn_right" in ran else -1)
+    strike = load_policy_set("strike")
+    plain = SkillManager(strike, {k: m.controllers[k] for k in strike.names},
+                         {k: m.resolved[k] for k in strike.names}, m.dt, loop.sim.layout.body_names,
+                         world_strike=loop.sim.config.strike)
+    plain.set_goal(GoalType.STRIKE, target, 0.2, "right_hand", 0.0, 20.0, "behind")
+    assert plain.wanted == "punch" and plain.approach is None
+
+
+def test_a_selection_while_bob_walks_over_stops_the_walking_over():
+    loop = _approach_loop()
+    m = loop.manager
+    loop.goal("right_hand", _around(loop, -6.0, 0.0), goal_id="far", timeout=30.0)
+    loop.run(0.2)
+    assert m.wanted in ("turn_left", "turn_right")
+    assert m.select(name="walk") is None
+    loop.run(2.0)
+    assert m.wanted == "walk" and m.current == "walk" and m.goal is not None   # the goal stays open
+
+
+def test_the_approach_evaluation_judges_each_goal_by_the_simulators_events():
+    from bob_policy.evaluation.approach_eval import evaluate_approach
+    r = evaluate_approach(goals=3, distance=(3.0, 6.0), seed=2, log=lambda _: None)
+    assert r["summary"]["goals"] == 3 and len(r["goals"]) == 3
+    assert {g["outcome"] for g in r["goals"]} <= {"hit", "fall", "failed", "timeout", "open"}
+    assert all(3.0 <= g["distance_m"] <= 6.0 for g in r["goals"])
+    counted = r["summary"]["hit"]["count"] + r["summary"]["fall"]["count"] + r["summary"]["failed"] + r["summary"]["timeout"]
+    assert counted == 3
+    with pytest.raises(ValueError, match="strikes with 'left_foot'"):
+        evaluate_approach(goals=1, limb="left_foot", log=lambda _: None)

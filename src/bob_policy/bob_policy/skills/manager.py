@@ -212,6 +212,7 @@ class SkillManager:
             self.matchers[name] = PoseMatcher(c.track, match_window(spec, c.track, body),
                                               policy_set.switch.velocity_weight)
         self.feet = [list(body_names).index(f) for f in FEET]
+        self.approach = self._approach(policy_set, body_names)
         self.current: Optional[str] = None
         self.wanted = initial
         self.wanted_since = 0.0                   # when the wait for a planted foot began
@@ -227,6 +228,22 @@ class SkillManager:
         # A strike policy's target while no goal is open (PolicySkill.idle_target): (target, strike frame).
         self.idle: Optional[tuple] = None
         self.fallen_at: Optional[float] = None    # when the simulator last reported a fall
+
+    def _approach(self, policy_set: PolicySet, body_names: Sequence[str]):
+        """The set's walking over to strike goals (bob_policy.skills.approach), or None:
+        none configured, or one of its walking skills not available (said once)."""
+        cfg = policy_set.approach
+        if cfg is None:
+            return None
+        missing = [k for k in (cfg.walk, cfg.left, cfg.right) if k not in self.controllers]
+        if missing:
+            self.reject(f"policy set {policy_set.name!r}: approach needs skills {missing}, which are not available; "
+                        "strike goals go to their skill at once")
+            return None
+        from .approach import Approach
+        bodies = {s.name: list(body_names).index(s.strike) for s in policy_set.skills
+                  if s.strike in body_names and s.name in self.controllers}
+        return Approach(cfg, self.controllers, self.matchers, bodies, self.dt)
 
     # -- inputs ------------------------------------------------------------------------
     def reject(self, why: str, goal_id: str = "") -> str:
@@ -247,6 +264,8 @@ class SkillManager:
         if skill not in self.controllers:
             return self.reject(f"skill selection: skill {skill!r} is not available "
                                 f"({'; '.join(self._why_missing(skill))}); keeping {self.wanted!r}")
+        if self.approach is not None:
+            self.approach.stop()        # the user's choice: no more walking over to an open goal
         self._want(skill)
         return None
 
@@ -278,7 +297,10 @@ class SkillManager:
             return self.reject(f"goal {goal_id!r}: no available skill of policy set {self.set.name!r} strikes "
                                 f"with {goal.limb!r} (strike limbs: {limbs}); keeping {self.wanted!r}", goal_id)
         self.goal, self.goal_skill, self.hit, self.goal_from = goal, skill, False, active_from
-        self._want(skill)
+        if self.approach is not None:
+            self.approach.start()       # steered there first where it is out of reach (step)
+        else:
+            self._want(skill)
         return None
 
     def _end_goal(self) -> None:
@@ -287,7 +309,10 @@ class SkillManager:
             # Shown as hit from now until training would replace it, then the idle targets.
             self.idle = (np.asarray(self.goal.position, float), self.frame(self.last_time))
         self.goal, self.goal_skill = None, None
-        if self.set.return_after_strike and was is not None and self.wanted == was:
+        walking_over = self.approach is not None and self.approach.steering and self.wanted in self.approach.skills
+        if self.approach is not None:
+            self.approach.stop()
+        if self.set.return_after_strike and was is not None and (self.wanted == was or walking_over):
             self._want(self.initial)
 
     def on_event(self, event_type: int, goal_id: str, source: str = "") -> None:
@@ -317,6 +342,7 @@ class SkillManager:
             self._recover(s, result)
         else:
             self._maybe_return(s)
+            self._steer(s)
             if self.wanted != self.current and self._safe(s):
                 self._switch(self._next_skill(), s, result)
             elif self._drifted(s):
@@ -328,6 +354,20 @@ class SkillManager:
         result.events[:0] = self.pending
         self.pending = []
         return result
+
+    def _steer(self, s: SkillState) -> None:
+        """An open strike goal out of reach: the walking skill that takes Bob there, then
+        its strike skill (bob_policy.skills.approach); nothing once the strike skill runs."""
+        if self.approach is None or self.goal is None or self.goal_skill is None:
+            return
+        if self.current == self.goal_skill:
+            self.approach.struck = self.approach.steering
+            return
+        if self.approach.struck:
+            self.approach.start()       # it struck and missed, the goal still open: walk over again
+        skill = self.approach.skill(s, self.current, self.goal_skill, self.goal.position)
+        if skill is not None:
+            self._want(skill, s.time)
 
     def _maybe_return(self, s: SkillState) -> None:
         """A one-shot clip that has played out goes back to the initial skill: at its
@@ -356,7 +396,9 @@ class SkillManager:
         """The skill to switch to now: the wanted one, or on the way to it the initial
         one (`switch.via_initial`: a kick handed straight to the punch, which learned to
         take over from the walk only, gives it a state it has never seen)."""
-        if self.set.switch.via_initial and self.initial not in (self.current, self.wanted):
+        walking = self.approach is not None and self.current in self.approach.skills
+        # The approach's turns are the walk turning: a strike takes over from them as from it.
+        if self.set.switch.via_initial and self.initial not in (self.current, self.wanted) and not walking:
             return self.initial
         return self.wanted
 

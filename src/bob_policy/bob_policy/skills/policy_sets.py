@@ -59,6 +59,22 @@ class SwitchConfig:
 
 
 @dataclass(frozen=True)
+class ApproachConfig:
+    """Strike goals out of reach: Bob walks over with the set's walking skills first
+    (bob_policy.skills.approach). The skills are names in the set."""
+    walk: str
+    left: str
+    right: str
+    band_deg: float = 20.0        # the way to go this far off Bob's heading (degrees): turn toward it ...
+    near: float = 2.5             # m: ... but with the target this close to his pelvis, walk on ...
+    body_ahead: float = 0.8       # m: ... turning away only from a target this far ahead of his pelvis ...
+    body_clearance: float = 0.45  # m: ... and this close to his path (his torso would touch it first) ...
+    near_band_deg: float = 60.0   # ... or toward a way this far off his heading
+    reach: float = 0.3            # m: strike once the strike skill's predicted strike point is this close (horizontally)
+    lead: float = 0.0             # s: Bob walks on this long, at his speed, while the switch waits for a planted foot
+
+
+@dataclass(frozen=True)
 class PolicySet:
     name: str
     initial: str
@@ -68,6 +84,7 @@ class PolicySet:
     source: str = ""
     # Simulated s Bob lies fallen before he is put back on his feet (0: he stays down).
     recover_after_fall: float = 0.0
+    approach: Optional[ApproachConfig] = None   # none: strike goals go to their skill at once
 
     @property
     def names(self) -> list[str]:
@@ -81,7 +98,8 @@ class PolicySet:
         where = source or "policy set"
         if not isinstance(d, dict):
             raise PolicySetError(f"{where}: expected a mapping")
-        unknown = set(d) - {"name", "initial", "skills", "return_after_strike", "switch", "recover_after_fall"}
+        unknown = set(d) - {"name", "initial", "skills", "return_after_strike", "switch", "recover_after_fall",
+                            "approach"}
         if unknown:
             raise PolicySetError(f"{where}: unknown keys {sorted(unknown)}")
         skills = []
@@ -119,8 +137,39 @@ class PolicySet:
         if not (math.isfinite(recover) and recover >= 0):
             raise PolicySetError(f"{where}: recover_after_fall must be a number of seconds >= 0 (0: never), "
                                  f"got {d.get('recover_after_fall')!r}")
+        approach = _approach(d.get("approach"), skills, where)
         return cls(str(d.get("name") or Path(source).stem), initial, tuple(skills),
-                   bool(d.get("return_after_strike", True)), switch, source, recover)
+                   bool(d.get("return_after_strike", True)), switch, source, recover, approach)
+
+
+def _approach(d, skills: list, where: str) -> Optional[ApproachConfig]:
+    """The `approach:` section: its walking skills must be skills of the set that strike nothing."""
+    if d is None:
+        return None
+    if not isinstance(d, dict):
+        raise PolicySetError(f"{where}: approach: expected a mapping")
+    fields = ApproachConfig.__dataclass_fields__
+    unknown = set(d) - set(fields)
+    missing = [k for k in ("walk", "left", "right") if not d.get(k)]
+    if unknown or missing:
+        raise PolicySetError(f"{where}: approach: " + (f"unknown keys {sorted(unknown)}" if unknown else
+                                                       f"needs the skills {missing} (walk, left, right)"))
+    by_name = {s.name: s for s in skills}
+    for key in ("walk", "left", "right"):
+        spec = by_name.get(str(d[key]))
+        if spec is None or spec.strike:
+            raise PolicySetError(f"{where}: approach: {key} {d[key]!r} is not " +
+                                 ("a skill of the set" if spec is None else "a walking skill (it strikes)"))
+    numbers = {}
+    for key in ("band_deg", "near", "body_ahead", "body_clearance", "near_band_deg", "reach", "lead"):
+        if key in d:
+            value = _number(d[key])
+            angle = key.endswith("_deg")
+            if not (math.isfinite(value) and value >= 0 and (not angle or value < 180)):
+                raise PolicySetError(f"{where}: approach: {key} must be a number >= 0"
+                                     + (" and < 180" if angle else "") + f", got {d[key]!r}")
+            numbers[key] = value
+    return ApproachConfig(str(d["walk"]), str(d["left"]), str(d["right"]), **numbers)
 
 
 def _number(value) -> float:
