@@ -31,3 +31,8 @@ run:
   max_wall_s: 86400        # counted over resumes
   seed: 1
   checkpoint_every: 10
+  # Distilled first (DAgger, bob_policy.training.distill) from the three specialists, each
+  # labelling its own style's worlds; PPO takes over after run.distill.samples.
+  distill:
+    experts: {walk: walk, zombie_walk: zombie_walk, stealthy_walk: stealthy_walk}
+    samples: 3.0e6
