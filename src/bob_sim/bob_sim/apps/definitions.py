@@ -64,6 +64,9 @@ class App:
                 recorder.parameters["step_done"] = True
                 waits = [n for n in str(sim.parameters.get("wait_for_done", "")).split(",") if n]
                 sim.parameters["wait_for_done"] = ",".join(waits + [recorder.name])
+                # ... and for it to be seen on /bob/events, where the first SKILL_CHANGED comes at the
+                # first step: at load 7 it was once matched on /bob/state alone then, and the bag lacked it.
+                sim.parameters["wait_for_events"] = recorder.name
         return nodes
 
 

@@ -120,6 +120,8 @@ class SimNode(Node):
         # Lock-step also waits for these nodes' StepDone (comma-separated names): a script
         # node outside the loop would otherwise trail a fast simulator by seconds.
         self.declare_parameter("wait_for_done", "")
+        # ... and for these nodes (comma-separated: the recorder) to be subscribed to /bob/events.
+        self.declare_parameter("wait_for_events", "")
         # A command with a target further than this (rad) past its joint's range is refused.
         self.declare_parameter("command_margin", 0.5)
         # A NAVIGATE goal farther than this (m) from Bob's pelvis is out of reach (bob_sim.core.navigation).
@@ -555,6 +557,10 @@ class SimNode(Node):
             return []
         there = {i.node_name for i in self.get_subscriptions_info_by_topic(topics.STATE.name)}
         missing = [n for n in names if n not in there]
+        events = [n for n in str(self.get_parameter("wait_for_events").value).split(",") if n]
+        if events:
+            listening = {i.node_name for i in self.get_subscriptions_info_by_topic(topics.EVENTS.name)}
+            missing += [f"{n} (on {topics.EVENTS.name})" for n in events if n not in listening and n not in missing]
         # A node lock-step waits for must be waited for from the first step on.
         return missing + [n for n in self._done_names if n not in self._done_alive and n not in missing]
 
