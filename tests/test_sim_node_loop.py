@@ -72,22 +72,30 @@ def test_lockstep_waits_for_step_done_and_not_for_a_node_that_went_away(ros, sta
     assert ros.spin_until(lambda: last() == 4)
 
 
-def test_lockstep_steps_on_a_command_after_a_reference_only_with_that_reference(ros, start_node):
-    """The policy node sends a skill change's reference and then its command, on two
-    topics that keep no order: the simulator must not step (and carry the root the old
-    way) before the reference is in."""
+def _command_waiting_on_a_reference(ros, start_node, **params):
+    """A lock-step simulator (a skill-root walk) sent a command that follows a reference
+    which has not come: it must not step on it within 1.5 s. Returns the states seen, the
+    command publisher and the state the command answered."""
     start_node("bob_sim", "sim_node", "bob_sim", mode="lockstep", reference_clip="deepmimic/walk",
-               root_mode="skill", min_subscribers=1, lockstep_resend=5.0)
-    n = ros.node
+               root_mode="skill", min_subscribers=1, **params)
     states = []
-    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
-    cmd = n.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
-    ref = n.create_publisher(ReferenceMotion, topics.REFERENCE.name, topics.qos(topics.REFERENCE))
+    ros.node.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
+    cmd = ros.node.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
     assert ros.spin_until(lambda: states), "no state from the simulation node"
     first = states[-1]
     cmd.publish(JointCommand(step=first.step, positions=[0.0] * 28, after_reference=True))
     ros.spin_until(lambda: states[-1].step > first.step, timeout=1.5)
     assert states[-1].step == first.step, "stepped on a command whose reference had not come"
+    return states, cmd, first
+
+
+def test_lockstep_steps_on_a_command_after_a_reference_only_with_that_reference(ros, start_node):
+    """The policy node sends a skill change's reference and then its command, on two
+    topics that keep no order: the simulator must not step (and carry the root the old
+    way) before the reference is in."""
+    states, cmd, first = _command_waiting_on_a_reference(ros, start_node, lockstep_resend=5.0)
+    n = ros.node
+    ref = n.create_publisher(ReferenceMotion, topics.REFERENCE.name, topics.qos(topics.REFERENCE))
     msg = ReferenceMotion(episode=first.episode, step=first.step, skill="spinkick", hold_root=True,
                           controller="clip_tracking:deepmimic/spinkick", clip="deepmimic/spinkick")
     msg.header.stamp = first.header.stamp
@@ -134,17 +142,7 @@ def test_lockstep_waits_for_a_late_reference_longer_than_its_resend(ros, start_n
     its state every `lockstep_resend` s but steps without the reference only after
     `reference_timeout` s (before, it stepped after one resend, and two runs of one
     script diverged at load 15)."""
-    start_node("bob_sim", "sim_node", "bob_sim", mode="lockstep", reference_clip="deepmimic/walk",
-               root_mode="skill", min_subscribers=1, lockstep_resend=0.2, reference_timeout=3.0)
-    n = ros.node
-    states = []
-    n.create_subscription(BobState, topics.STATE.name, states.append, topics.qos(topics.STATE))
-    cmd = n.create_publisher(JointCommand, topics.COMMAND.name, topics.qos(topics.COMMAND))
-    assert ros.spin_until(lambda: states), "no state from the simulation node"
-    first = states[-1]
-    cmd.publish(JointCommand(step=first.step, positions=[0.0] * 28, after_reference=True))
-    ros.spin_until(lambda: states[-1].step > first.step, timeout=1.5)
-    assert states[-1].step == first.step, "stepped without the reference after a resend or two"
+    states, _, first = _command_waiting_on_a_reference(ros, start_node, lockstep_resend=0.2, reference_timeout=3.0)
     assert len([s for s in states if s.step == first.step]) >= 3, "the state was not re-sent while waiting"
     assert ros.spin_until(lambda: states[-1].step == first.step + 1, timeout=10), \
         "never stepped without a reference that does not come"

@@ -128,21 +128,32 @@ def test_normalizer_matches_numpy_statistics():
     assert torch.isfinite(norm.mean).all() and torch.isfinite(norm.var).all() and not torch.equal(norm.mean, mean)
 
 
-def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
-    from bob_policy.ppo.algorithm import PPO, PPOConfig
+def _rollout(model, tweak=None, reward_shift: float = 0.0):
+    """4 steps of 8 worlds of 6 observations acted on by `model`, random rewards, returns
+    computed; `tweak(t, log_prob)` may spoil a step's log-probabilities."""
     from bob_policy.ppo.storage import RolloutStorage
-    torch.manual_seed(0)
-    model = ActorCritic(6, 3, (16,), (16,))
-    ppo = PPO(model, PPOConfig(epochs=1, num_minibatches=2, learning_rate=1e-3))
     storage = RolloutStorage(4, 8, 6, 3)
     for t in range(4):
         obs = torch.randn(8, 6)
         with torch.no_grad():
             action, log_prob, value = model.act(obs)
+        if tweak is not None:
+            tweak(t, log_prob)
+        storage.add(obs, action, log_prob, value, torch.randn(8) + reward_shift, torch.zeros(8))
+    storage.compute_returns(torch.zeros(8), 0.95, 0.95)
+    return storage
+
+
+def test_a_minibatch_that_is_not_finite_is_skipped_not_learned_from():
+    from bob_policy.ppo.algorithm import PPO, PPOConfig
+    torch.manual_seed(0)
+    model = ActorCritic(6, 3, (16,), (16,))
+    ppo = PPO(model, PPOConfig(epochs=1, num_minibatches=2, learning_rate=1e-3))
+
+    def overflow(t, log_prob):
         if t == 2:
             log_prob[5] = -1e4          # an action the policy "could not have taken": its ratio overflows
-        storage.add(obs, action, log_prob, value, torch.randn(8), torch.zeros(8))
-    storage.compute_returns(torch.zeros(8), 0.95, 0.95)
+    storage = _rollout(model, overflow)
     rate = ppo.learning_rate
     stats = ppo.update(storage)
     assert 1 <= stats["skipped_minibatches"] <= 2
@@ -178,17 +189,10 @@ def test_a_rollout_valued_in_one_pass_gives_the_returns_of_one_valued_step_by_st
 
 def test_a_critic_warmup_update_moves_the_critic_and_nothing_of_the_actor():
     from bob_policy.ppo.algorithm import PPO, PPOConfig
-    from bob_policy.ppo.storage import RolloutStorage
     torch.manual_seed(0)
     model = ActorCritic(6, 3, (16,), (16,))
     ppo = PPO(model, PPOConfig(epochs=2, num_minibatches=2, learning_rate=1e-3))
-    storage = RolloutStorage(4, 8, 6, 3)
-    for _ in range(4):
-        obs = torch.randn(8, 6)
-        with torch.no_grad():
-            action, log_prob, value = model.act(obs)
-        storage.add(obs, action, log_prob, value, torch.randn(8) + 3.0, torch.zeros(8))
-    storage.compute_returns(torch.zeros(8), 0.95, 0.95)
+    storage = _rollout(model, reward_shift=3.0)
     before = {k: v.clone() for k, v in model.state_dict().items()}
     rate = ppo.learning_rate
     ppo.update(storage, critic_only=True)

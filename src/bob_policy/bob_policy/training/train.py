@@ -274,7 +274,7 @@ class Trainer:
                         for k, v in info["terms"].items():
                             terms[k] = terms.get(k, 0.0) + float(v.mean()) / cfg.ppo.steps_per_env
                 # The critic values the whole rollout in one pass, on every torch thread while
-                # the physics rests: a tenth of what 32 small passes beside it cost.
+                # the physics rests: about half of what 32 small passes beside it cost (benchmarks.md).
                 with clock("values"):
                     torch.set_num_threads(cfg.run.torch_threads)
                     values = model.value(torch.cat([self.storage.obs.reshape(-1, env.num_obs), obs]))
@@ -283,7 +283,6 @@ class Trainer:
             with clock("gae"):
                 self.storage.compute_returns(last_values, cfg.ppo.gamma, cfg.ppo.lam)
             collect = time.monotonic() - t0
-            torch.set_num_threads(cfg.run.torch_threads)
             if distilling:
                 stats = self.distiller.update(model, self.ppo.optimizer, self.storage, cfg.ppo.epochs,
                                               cfg.ppo.num_minibatches, cfg.ppo.value_coef, clock)
