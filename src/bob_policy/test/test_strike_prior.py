@@ -55,8 +55,8 @@ def _trains_two_iterations(tmp_path, kind, *extra):
     assert meta["config"]["env"]["tasks"][0]["kind"] == "walk_strike"
     cfg = TrainConfig.load(CONFIGS / f"strike_{kind}.yaml", ("env.num_envs=1",))
     env = ImitationEnv(cfg.env, nthread=1)
-    try:   # Bob's own state and the target's four numbers: nothing of a reference
-        assert meta["observation"]["size"] == env.num_obs == env.obs_builder.size + 4
+    try:   # Bob's own state and the target's five numbers: nothing of a reference
+        assert meta["observation"]["size"] == env.num_obs == env.obs_builder.size + 5
     finally:
         env.close()
 
@@ -92,3 +92,33 @@ def test_the_punch_specialist_is_recorded_in_its_strike_env_until_each_episode_e
     assert np.ptp(left) > 5                              # the worlds end at different steps
     assert 0.8 * left.sum() <= len(pairs) <= left.sum()
 
+
+
+def test_a_navigation_policy_warm_starts_the_strike_walking_to_the_target():
+    """--init navigate_amp: the strike policy's observations extend the navigator's (the
+    target's first three numbers are its goal's), so at the start it acts as the
+    navigator does toward a goal where the target is, whatever the height and hit flag."""
+    import torch
+    from bob_policy.checkpoints.checkpoint import warm_start
+    from bob_policy.checkpoints.library import resolve_policy
+    from bob_policy.checkpoints.policy import LoadedPolicy
+    from bob_policy.ppo.networks import ActorCritic
+    cfg = TrainConfig.load(CONFIGS / "strike_amp.yaml", ("env.num_envs=4",))
+    env = ImitationEnv(cfg.env, nthread=1)
+    try:
+        env.reset()
+        obs = env.observe()
+        p = cfg.ppo
+        model = ActorCritic(env.num_obs, env.num_actions, p.actor_hidden, p.critic_hidden, p.init_std)
+        folder = resolve_policy("navigate_amp")
+        n = warm_start(model, folder, env.num_obs, list(env.layout.joint_names),
+                       {"mode": cfg.env.action_mode, "action_scale": cfg.env.action_scale})
+        assert n == env.num_obs - 2 == env.obs_builder.size + 3
+        navigator = LoadedPolicy(folder, n, list(env.layout.joint_names), threads=1)
+        obs[:, -2] = 0.7                  # a height and a hit flag the navigator never saw
+        obs[::2, -1] = 1.0
+        with torch.no_grad():
+            ours = model.act(torch.as_tensor(obs, dtype=torch.float32), deterministic=True).numpy()
+        np.testing.assert_allclose(ours, navigator.act(obs[:, :n]), atol=1e-5)
+    finally:
+        env.close()

@@ -91,10 +91,10 @@ def test_bad_settings_are_refused_by_name():
         make(**{"bodies": ["right_hand", "right_fist"]})
 
 
-def test_the_observation_is_the_target_in_the_heading_frame_and_the_hit_flag(env):
+def test_the_observation_is_the_target_as_a_navigate_goal_its_height_and_the_hit_flag(env):
     e, part = env
     e.reset()
-    assert e.num_obs == e.obs_builder.size + 4       # no reference: Bob's own state, then the task's four
+    assert e.num_obs == e.obs_builder.size + 5       # no reference: Bob's own state, then the task's five
     pos, quat = root(e)
     yaw = heading(quat)
     # A target 3 m ahead of Bob, 1 m to his left, 1.3 m high, whichever way he faces.
@@ -103,11 +103,17 @@ def test_the_observation_is_the_target_in_the_heading_frame_and_the_hit_flag(env
     part.target[:, 2] = 1.3
     part.hit[:] = False
     part.hit[::2] = True
-    obs = e.observe()[:, -4:]
-    np.testing.assert_allclose(obs[:, :2], np.tile([3.0, 1.0], (len(yaw), 1)), atol=1e-9)
-    np.testing.assert_allclose(obs[:, 2], 1.3 - pos[:, 2], atol=1e-12)
-    assert np.all(obs[::2, 3] == 1.0) and np.all(obs[1::2, 3] == 0.0)
+    obs = e.observe()[:, -5:]
+    d = np.hypot(3.0, 1.0)
+    np.testing.assert_allclose(obs[:, :2], np.tile([3.0 / d, 1.0 / d], (len(yaw), 1)), atol=1e-9)
+    np.testing.assert_allclose(obs[:, 2], d, atol=1e-9)
+    np.testing.assert_allclose(obs[:, 3], 1.3 - pos[:, 2], atol=1e-12)
+    assert np.all(obs[::2, 4] == 1.0) and np.all(obs[1::2, 4] == 0.0)
     assert np.ptp(yaw) > 3.0                          # the worlds do face all ways
+    # The first three are the navigate task's goal columns, so a navigation policy
+    # warm-starts this task (--init) seeing the target as its goal.
+    from bob_sim.envs.tasks.navigate import goal_observation
+    np.testing.assert_allclose(obs[:, :3], goal_observation(part.target, pos, quat), atol=1e-12)
 
 
 def reward_now(env, part):

@@ -2,15 +2,15 @@
 # adversarial policy prior (APP: D(s, a) against the specialists of skill set strike:
 # walk, walk_turn_left, walk_turn_right, stand, and punch_strike for the punch). No
 # reference to follow: episodes start in the dataset's states, the policy sees Bob's own
-# state and the target (in its heading frame, 3, and the hit flag, 1), and acts with
-# absolute PD targets.
+# state and the target (as a navigate goal: direction, 2, and distance, 1; its height, 1;
+# the hit flag, 1), and acts with absolute PD targets.
 # Reward: lerp(task, style, 0.5), the task DeepMimic's strike reward (envs/tasks/walk_strike.py).
 #   ./bob train src/bob_policy/config/train/strike_app.yaml [--set run.seed=2] [--init POLICY]
-# Warm start (the issue allows one) is left to the command line: --init a navigation
-# policy (e.g. runs/train/navigate_app_s1/latest, or the shipped navigate_app once it
-# ships). Its observations are a prefix of these, but its 3 goal inputs (direction x, y,
-# distance) land on this task's target x, y, z: it starts out walking on a misread goal
-# and has to relearn those 3 columns (the hit flag starts at zero weight).
+# Warm start (the issue allows one): --init src/bob_policy/policies/navigate_app. Its
+# observations are a prefix of these (the target's first 3 numbers are its goal's), so it
+# starts out walking to the target; the height and the hit flag start at zero weight.
+# A fresh discriminator; warm the critic up: --set ppo.critic_warmup_samples=2e5
+# --set ppo.critic_learning_rate=1e-4, as for the navigate runs (docs/priors.md).
 # The specialists are recorded in their own training envs (punch_strike with its strike
 # target, drawn as it trained) with the learner's noise (0.08 rad). Its AMP twin is
 # strike_amp.yaml.

@@ -4,8 +4,10 @@ Each world has one target, a sphere of `radius` (0.2 m) at a height in `height`
 (U[1.2, 1.4] m above the floor), drawn around Bob's pelvis at a horizontal
 distance in `distance` (U[1, 15] m) and any bearing. The task needs nothing of a
 reference (it never reads `env.ref`), so it runs on an env with `dataset_starts`
-as on a clip's. The policy sees the target in its pelvis heading frame, origin at
-the pelvis (3), and whether it has been hit (1).
+as on a clip's. The policy sees the target as the navigate task sees its goal (the
+unit direction in the pelvis heading frame, 2, and the horizontal distance, 1: the
+same columns, so a navigation policy warm-starts this task walking to the target),
+then its height above the pelvis (1) and whether it has been hit (1).
 
 Hit rule, the strike task's (`envs.strike.StrikeRule`, judged at every physics
 step): the surface of a body in `bodies` (the right hand or forearm) reaches the
@@ -47,7 +49,8 @@ import numpy as np
 
 from ...core.config import from_mapping
 from ..approach import approach_reward
-from ..strike import StrikeRule, target_observation
+from ..strike import StrikeRule
+from .navigate import goal_observation
 from . import TaskReward, task
 
 
@@ -92,10 +95,20 @@ class WalkStrikeConfig:
         return cfg
 
 
+def strike_goal_observation(target: np.ndarray, hit: np.ndarray, root_pos: np.ndarray,
+                            root_quat: np.ndarray) -> np.ndarray:
+    """(N, 5): each target (N, 3, world) as a navigate goal (its unit direction in the
+    pelvis heading frame and its horizontal distance: `goal_observation`), its height
+    above the pelvis, and whether it has been hit. What a walk-and-strike policy sees,
+    in training and in the strike app."""
+    return np.concatenate([goal_observation(target, root_pos, root_quat), (target[:, 2] - root_pos[:, 2])[:, None],
+                           hit[:, None].astype(float)], axis=1)
+
+
 @task("walk_strike")
 class WalkStrikePart:
     name = "walk_strike"
-    obs_size = 4
+    obs_size = 5
     parse = staticmethod(WalkStrikeConfig.parse)
 
     def __init__(self, cfg: WalkStrikeConfig, env):
@@ -137,7 +150,7 @@ class WalkStrikePart:
         self._draw(env, idx)
 
     def observe(self, env) -> np.ndarray:
-        return target_observation(self.target, self.hit, *self._root(env))
+        return strike_goal_observation(self.target, self.hit, *self._root(env))
 
     def reward(self, env, step) -> TaskReward:
         c, s = self.cfg, env.world.sensor_layout
