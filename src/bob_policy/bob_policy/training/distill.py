@@ -16,6 +16,11 @@ A skill may have no expert (`experts: {jump: null}`: no specialist imitates its 
 yet): its worlds act with the student's sample and are left out of the regression,
 so it learns by PPO alone, after the phase.
 
+An expert trained with a task sees that task's inputs after the imitation observation
+(punch_strike: its target, 4 numbers). The env does not make them, so whoever runs
+the distiller supplies them (`task_inputs`: rows -> those numbers for those worlds;
+bob_policy.training.prior_distill gives the punch a target in hindsight).
+
 Why: the original work's multi-skill walk took 207 M samples of PPO from scratch;
 the specialists already know each skill. Imitation from experts is what the
 literature uses to cut that (e.g. policy distillation, Rusu et al. 2016).
@@ -23,13 +28,14 @@ literature uses to cut that (e.g. policy distillation, Rusu et al. 2016).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 import torch
 
 from bob_sim.core.config import from_mapping
 
+from ..checkpoints.checkpoint import read_meta
 from ..checkpoints.library import resolve_policy
 from ..checkpoints.policy import LoadedPolicy
 from ..ppo.clock import PhaseClock
@@ -70,11 +76,18 @@ class Distiller:
         self.obs_size = env.obs_builder.size          # what a specialist sees: the imitation observation
         joints = list(env.layout.joint_names)
         self.experts = []
+        self.task_sizes = []                          # per skill: the expert's task inputs after it (0: none)
+        self.task_inputs: Optional[Callable[[int, np.ndarray], np.ndarray]] = None
         for name in skills.skills:
             if cfg.experts[name] is None:
                 self.experts.append(None)           # learned by PPO alone
+                self.task_sizes.append(0)
                 continue
-            expert = LoadedPolicy(resolve_policy(str(cfg.experts[name])), self.obs_size, joints)
+            folder = resolve_policy(str(cfg.experts[name]))
+            size = read_meta(folder).get("observation", {}).get("size")
+            extra = size - self.obs_size if isinstance(size, int) else 0
+            expert = LoadedPolicy(folder, self.obs_size + max(extra, 0), joints)
+            self.task_sizes.append(max(extra, 0))
             if abs(expert.action_scale - env.cfg.action_scale) > 1e-9:
                 raise ValueError(f"run.distill.experts.{name}: acts at scale {expert.action_scale}, "
                                  f"this env at {env.cfg.action_scale}")
@@ -98,7 +111,13 @@ class Distiller:
         for c, expert in enumerate(self.experts):
             rows = np.flatnonzero(skill == c)
             if rows.size and expert is not None:
-                out[rows] = torch.from_numpy(expert.act(obs[rows, :self.obs_size].numpy()))
+                seen = obs[rows, :self.obs_size].numpy()
+                if self.task_sizes[c]:
+                    if self.task_inputs is None:
+                        raise ValueError(f"run.distill.experts: the expert of skill {c} sees {self.task_sizes[c]} task "
+                                         "inputs after the imitation observation, and nothing supplies them")
+                    seen = np.concatenate([seen, self.task_inputs(c, rows)], axis=1)
+                out[rows] = torch.from_numpy(expert.act(seen))
         return out
 
     def act(self, obs: torch.Tensor, action: torch.Tensor, samples: int) -> torch.Tensor:

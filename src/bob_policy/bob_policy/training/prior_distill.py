@@ -44,6 +44,20 @@ beta mixing it reuses):
 A skill whose expert is null is left out: the run's env draws only the skills
 that have one (a skill set with those written into the run folder).
 
+A walk-and-strike prior (strike_amp, strike_app: task `walk_strike`) sees a target
+where navigate's sees a goal (bob_sim.envs.tasks.walk_strike: the same direction and
+distance first, then its height and a hit flag). Its hindsight targets
+(`StrikeTargets`): while a walk or turn is selected, the navigate goal above at a
+height drawn from the expert strike's range; while a strike skill is selected (one
+whose expert trained with a strike target: the punch, punch_strike), the target that
+expert trained on, drawn when its clip is taken up as its training drew it (from the
+reference pelvis at the strike frame, at the expert config's distance, bearing and
+height), hit once the clip is past its strike frame. That expert sees its target
+too (its 4 task inputs, `Distiller.task_inputs`), and a strike's reference is not
+re-placed mid-strike (`resync_s`: a one-shot clip would start over in its guard).
+The student so learns to walk to a target far off and to strike one in reach; PPO
+then learns the approach between the two.
+
 The product is a checkpoint of the prior's layout (observation size, joints,
 absolute actions at its scale, network; normaliser included) that
 `./bob train PRIOR_CONFIG --init FOLDER` accepts. Its `config.env` is the prior's
@@ -66,6 +80,7 @@ import yaml
 from bob_sim.core.config import from_mapping
 from bob_sim.envs.imitation import ImitationEnv
 from bob_sim.envs.multi_clip import SkillSet
+from bob_sim.envs.rotations import heading
 
 from ..checkpoints.checkpoint import (CheckpointError, check_compatible, load_into, load_optimizer, read_history, read_meta,
                          save_checkpoint, warm_start)
@@ -154,6 +169,12 @@ class HindsightGoals:
         if self.distance is not None and idx.size:
             self.far[idx] = self.rng.uniform(*self.distance, size=idx.size)
 
+    def targets(self) -> np.ndarray:
+        return self.goals()
+
+    def hit(self) -> None:
+        return None
+
     def goals(self) -> np.ndarray:
         ref, lay = self.env.reference, self.env.layout
         ahead = ref.placed(ref.frame + self.ahead)["root_pos"][:, :2]
@@ -164,6 +185,64 @@ class HindsightGoals:
         d = np.linalg.norm(delta, axis=1)
         scale = np.where(d > self.radius, np.maximum(d, self.far) / np.maximum(d, 1e-9), 1.0)
         return root + delta * scale[:, None]
+
+
+class StrikeTargets:
+    """Per world, the walk-and-strike target the reference implies (the module's
+    docstring): `targets()` (N, 3, world) and `hit()` (N,). `strikes`: skill index ->
+    the strike expert's StrikeConfig (distance, bearing, angle, height, limb)."""
+
+    def __init__(self, env: ImitationEnv, goals: HindsightGoals, strikes: dict, rng: np.random.Generator):
+        from bob_sim.envs.strike import limb_strike_frame
+
+        self.env, self.goals, self.strikes, self.rng = env, goals, strikes, rng
+        n = env.num_envs
+        self.strike_frame = np.full(env.reference.num_skills, np.iinfo(np.int64).max)
+        for c, cfg in strikes.items():
+            self.strike_frame[c] = limb_strike_frame(cfg, env.reference.tracks[c], env.layout)
+        heights = [tuple(cfg.height) for cfg in strikes.values()]
+        self.height_range = (min(h[0] for h in heights), max(h[1] for h in heights))
+        self.height = np.full(n, float(np.mean(self.height_range)))
+        self.target = np.zeros((n, 3))
+
+    def striking(self) -> np.ndarray:
+        return np.isin(self.env.reference.skill, list(self.strikes))
+
+    def draw(self, idx: np.ndarray) -> None:
+        """New targets for worlds that began an episode or a selection (after the take-up)."""
+        self.goals.draw(idx)
+        if not idx.size:
+            return
+        self.height[idx] = self.rng.uniform(*self.height_range, size=idx.size)
+        ref = self.env.reference
+        for c, cfg in self.strikes.items():
+            rows = idx[ref.skill[idx] == c]
+            if not rows.size:
+                continue
+            at = ref.placed(np.full(rows.size, self.strike_frame[c]), rows)["root_pos"]
+            start = ref.placed(np.zeros(rows.size, dtype=np.int64), rows)["root_quat"]
+            yaw = heading(start) + cfg.bearing + self.rng.uniform(-cfg.angle, cfg.angle, size=rows.size)
+            d = self.rng.uniform(*cfg.distance, size=rows.size)
+            self.target[rows] = np.stack([at[:, 0] + d * np.cos(yaw), at[:, 1] + d * np.sin(yaw),
+                                          self.rng.uniform(*cfg.height, size=rows.size)], axis=1)
+
+    def targets(self) -> np.ndarray:
+        out = np.concatenate([self.goals.goals(), self.height[:, None]], axis=1)
+        striking = self.striking()
+        out[striking] = self.target[striking]
+        return out
+
+    def hit(self) -> np.ndarray:
+        ref = self.env.reference
+        return self.striking() & (ref.frame > self.strike_frame[ref.skill])
+
+    def expert_inputs(self, skill: int, rows: np.ndarray) -> np.ndarray:
+        """A strike expert's 4 task inputs (bob_sim.envs.strike.target_observation) for worlds `rows`."""
+        from bob_sim.envs.strike import target_observation
+
+        a = self.env.layout.root_qpos
+        q = self.env.world.qpos[rows]
+        return target_observation(self.targets()[rows], self.hit()[rows], q[:, a:a + 3], q[:, a + 3:a + 7])
 
 
 def resync(env: ImitationEnv, idx: np.ndarray) -> None:
@@ -195,10 +274,11 @@ class LabelBuffer:
 def check_prior(env_cfg, where: str) -> None:
     """Refuse a prior whose form this run cannot make: no reference, absolute actions, one navigate task."""
     kinds = [kind for kind, _ in env_cfg.task_entries()]
-    if env_cfg.dataset_starts is None or env_cfg.action_mode != "absolute" or kinds != ["navigate"]:
-        raise ValueError(f"run.prior_distill.prior: {where} is not an adversarial navigate prior's (env.dataset_starts "
+    if env_cfg.dataset_starts is None or env_cfg.action_mode != "absolute" or kinds not in (["navigate"],
+                                                                                           ["walk_strike"]):
+        raise ValueError(f"run.prior_distill.prior: {where} is not an adversarial prior's (env.dataset_starts "
                          f"{env_cfg.dataset_starts!r}, env.action_mode {env_cfg.action_mode!r}, tasks {kinds}; "
-                         "expected dataset starts, absolute actions and the one task navigate)")
+                         "expected dataset starts, absolute actions and the one task navigate or walk_strike)")
 
 
 class StudentView:
@@ -213,10 +293,23 @@ class StudentView:
     def radius(self) -> float:
         return float(self.task.cfg.radius)
 
-    def observe(self, world, goals: np.ndarray) -> np.ndarray:
+    @property
+    def strikes(self) -> bool:
+        """A walk-and-strike prior (its goals are targets: x, y, z and a hit flag)."""
+        return self.task.name == "walk_strike"
+
+    @property
+    def distance_column(self) -> int:
+        """Where the goal's distance is in the observation (navigate: last; walk_strike: before height, hit)."""
+        return -3 if self.strikes else -1
+
+    def observe(self, world, goals: np.ndarray, hit: Optional[np.ndarray] = None) -> np.ndarray:
         w = self.env.world
         w.state[:], w.sensors[:] = world.state, world.sensors
-        self.task.goal[:] = goals
+        if self.strikes:
+            self.task.target[:], self.task.hit[:] = goals, hit
+        else:
+            self.task.goal[:] = goals[:, :2]
         return self.env.observe()
 
 
@@ -251,6 +344,10 @@ class PriorDistillRun:
         self.distiller = Distiller(pd.distill_config(), self.env, np.random.default_rng(cfg.run.seed + 1))
         self.goals = HindsightGoals(self.env, pd.goal_ahead_s, self.view.radius, pd.goal_distance,
                                     np.random.default_rng(cfg.run.seed + 2))
+        if self.view.strikes:
+            self.goals = StrikeTargets(self.env, self.goals, self._strike_experts(pd),
+                                       np.random.default_rng(cfg.run.seed + 3))
+            self.distiller.task_inputs = self.goals.expert_inputs
         p = self.prior.ppo      # the student is the prior's network, exploring with its init_std
         self.model = ActorCritic(prior_env.num_obs, prior_env.num_actions, p.actor_hidden, p.critic_hidden,
                                  p.init_std)
@@ -283,6 +380,24 @@ class PriorDistillRun:
                              "or the working directory)")
         return path
 
+    def _strike_experts(self, pd: PriorDistillConfig) -> dict:
+        """Skill index -> StrikeConfig, for the skills whose expert trained with a strike target."""
+        from bob_sim.envs.strike import StrikeConfig
+
+        from ..checkpoints.library import resolve_policy
+        skills = self.env.reference.skill_set.skills
+        found = {}
+        for c, name in enumerate(skills):
+            strike = (read_meta(resolve_policy(str(pd.experts[name]))).get("config", {}).get("env", {})
+                      .get("strike"))
+            if strike:
+                found[c] = StrikeConfig.from_dict({k: v for k, v in strike.items() if k != "curriculum"})
+        if not found:
+            raise ValueError(f"run.prior_distill.experts: the prior {self.prior_path.name} strikes (task walk_strike), "
+                             f"and no expert of {list(skills)} was trained with a strike target (env.strike), "
+                             "e.g. punch: punch_strike")
+        return found
+
     def _skill_set(self, pd: PriorDistillConfig) -> str:
         """The env's skill set: the selector's, less the skills whose expert is null (a copy
         written into the run folder)."""
@@ -312,7 +427,8 @@ class PriorDistillRun:
 
     # -- one step's pieces -------------------------------------------------------------
     def student_obs(self) -> torch.Tensor:
-        return torch.as_tensor(self.view.observe(self.env.world, self.goals.goals()), dtype=torch.float32)
+        return torch.as_tensor(self.view.observe(self.env.world, self.goals.targets(), self.goals.hit()),
+                               dtype=torch.float32)
 
     def step(self, obs: torch.Tensor, student_obs: torch.Tensor):
         """Act once: the student samples its absolute action, the experts label, beta picks
@@ -354,6 +470,8 @@ class PriorDistillRun:
         self.sync_left -= 1
         self.sync_left[fresh] = self.resync_steps
         due = np.flatnonzero(self.sync_left <= 0)
+        if isinstance(self.goals, StrikeTargets):
+            due = due[~self.goals.striking()[due]]     # mid-strike: a one-shot clip is not taken up again
         if due.size:
             resync(self.env, due)
             self.sync_left[due] = self.resync_steps
@@ -381,7 +499,7 @@ class PriorDistillRun:
                     rows_obs.append(s_obs)
                     rows_label.append(labels)
                     shares.append(share)
-                    dist.append(float(s_obs[:, -1].mean()))
+                    dist.append(float(s_obs[:, self.view.distance_column].mean()))
                     track.append(info["tracking_error"]["root_relative"].mean())
                     falls += int(info["fell"].sum())
                     ep_len += 1

@@ -8,4 +8,6 @@ skills:
   - {name: walk_turn_left, clip: deepmimic/walk_turn_left}
   - {name: walk_turn_right, clip: deepmimic/walk_turn_right}
   - {name: stand, clip: bvh/fair_stand_wave_idle}
-  - {name: punch, clip: deepmimic/punch}
+  # A change takes the punch up in its guard (frames 0-15, as the strike app's policy
+  # set does) and leaves it at the clip's end: a distillation's selector runs a whole punch.
+  - {name: punch, clip: deepmimic/punch, frames: [0, 16], leave: cycle_end}
