@@ -8,7 +8,12 @@ radius and time limit) are bob_sim.core.navigation's: `place_navigate` puts it i
 world when it takes effect, the monitor reports SUCCESS (at once where the pelvis
 is already within its radius), TIMEOUT and, where Bob falls while it is open, a
 FALL that ends it (`fell`); a goal that replaces an open one ends that one with a
-FAILED event whose detail begins with REPLACED.
+FAILED event whose detail begins with REPLACED. A strike goal's frames
+(STRIKE_FRAMES): `world`; `bob` (x forward and y left of the pelvis heading, from
+the pelvis, z above the floor), put in the world by `place_strike` when it takes
+effect; `reference`: world coordinates of a point its sender placed on the running
+skill's reference (a script's `reference` target), so a policy node can tell a goal
+for the running specialist from one anywhere.
 """
 from __future__ import annotations
 
@@ -20,8 +25,11 @@ from typing import Optional
 import mujoco
 import numpy as np
 
+from ..envs.rotations import heading, rotate_yaw
 from .navigation import FRAMES as NAVIGATE_FRAMES, NavigateRules, goal_in_world, ground_distance, reach_problem, reached
 from .world import StrikeConfig
+
+STRIKE_FRAMES = ("world", "bob", "reference")
 
 
 class GoalType(IntEnum):
@@ -71,7 +79,9 @@ class Goal:
     min_speed: float = 0.0
     timeout: float = 0.0
     id: str = ""
-    frame: str = "world"            # a NAVIGATE goal's until it takes effect (place_navigate): world or bob
+    # Until it takes effect: a NAVIGATE goal's world or bob (place_navigate), a STRIKE goal's
+    # STRIKE_FRAMES (place_strike); world from then on.
+    frame: str = "world"
 
     @staticmethod
     def checked(type: int, position, radius: float, limb: str, min_speed: float, timeout: float,
@@ -82,9 +92,10 @@ class Goal:
         except ValueError:
             raise GoalError(f"unknown goal type {type}; expected 0-3") from None
         frame = frame or "world"
-        if frame not in (NAVIGATE_FRAMES if kind == GoalType.NAVIGATE else ("world",)):
-            raise GoalError(f"goal frame {frame!r} is not " + (f"one of {list(NAVIGATE_FRAMES)}"
-                                                               if kind == GoalType.NAVIGATE else "'world'"))
+        frames = {GoalType.NAVIGATE: NAVIGATE_FRAMES, GoalType.STRIKE: STRIKE_FRAMES}.get(kind, ("world",))
+        if frame not in frames:
+            raise GoalError(f"goal frame {frame!r} is not " + (f"one of {list(frames)}" if len(frames) > 1
+                                                               else "'world'"))
         pos = np.asarray(position, dtype=float)
         if not np.all(np.isfinite(pos)) or not all(math.isfinite(v) for v in (radius, min_speed, timeout)):
             raise GoalError("goal has a NaN or infinite value")
@@ -119,6 +130,17 @@ def place_navigate(goal: Goal, root_pos, root_quat, rules: NavigateRules, floor_
         raise GoalError(why)
     timeout = goal.timeout or rules.time_limit(float(ground_distance(position, root_pos)))
     return replace(goal, position=position, timeout=timeout, frame="world")
+
+
+def place_strike(goal: Goal, root_pos, root_quat) -> Goal:
+    """A STRIKE goal as it takes effect, in the world: a `bob` one from Bob's pelvis now
+    (x forward, y left of its heading; z stays the height above the floor), a `world` or
+    `reference` one where it is."""
+    if goal.frame != "bob":
+        return replace(goal, frame="world")
+    x, y, z = (float(v) for v in goal.position)
+    turned = rotate_yaw(np.atleast_1d(heading(np.asarray(root_quat, dtype=float))), np.array([[x, y, 0.0]]))[0]
+    return replace(goal, position=np.array([root_pos[0] + turned[0], root_pos[1] + turned[1], z]), frame="world")
 
 
 class GoalMonitor:

@@ -51,6 +51,9 @@ class ScriptNode(Node):
         self.get_logger().info(f"script {self.script.source}: {len(self.script.actions)} actions")
 
     def on_reference(self, msg: ReferenceMotion) -> None:
+        if not msg.clip:            # a skill that follows no clip (a prior policy): no strike ahead on one
+            self.skill, self.reference = msg.skill, None
+            return
         try:
             track = self._track(msg.clip)
         except (ValueError, OSError) as exc:
@@ -125,6 +128,9 @@ class ScriptNode(Node):
                     goal = TaskGoal(id=s.id, type=TaskGoal.STRIKE, radius=s.radius, limb=s.limb,
                                     min_speed=s.min_speed, timeout=s.timeout)
                     goal.position.x, goal.position.y, goal.position.z = (float(v) for v in pos)
+                    # World coordinates either way; `reference` says the target is for the running
+                    # skill (on its reference's strike), which a policy node with a prior keeps apart.
+                    frame = "reference" if s.frame == "reference" else "world"
                 # In effect from then (the simulator holds it); one sent for now, from just after
                 # it: the next step, whether the goal reaches the simulator before this StepDone
                 # or after (two topics keep no order), so lock-step runs set it on the same step.

@@ -34,6 +34,11 @@ off the floor or more than `navigate_max_distance` m from him (the goal open the
 stays open), judged SUCCESS (at once where he already stands on it), TIMEOUT (their
 own `timeout`, else distance / 0.7 m/s + 5 s: GOAL_SET's value) or FALL (he fell
 while it was open); one that replaces an open one ends it with a FAILED "replaced".
+STRIKE goals come in frames `world`, `bob` (placed from Bob's pelvis when they take
+effect, z above the floor) and `reference` (world coordinates its sender placed on the
+running skill's reference); GOAL_SET's position is where the goal is in the world.
+A /bob/reference with no clip is a skill that follows none (a prior policy): no
+ghost while it runs, and Bob's root his own.
 
 Faults and lifecycle:
 - A dead controller. Once a controller has answered, no command for
@@ -86,7 +91,7 @@ from . import topics
 from ..core.navigation import NavigateRules
 from ..core.placement import Placement
 from ..core.simulator import BobSimulator, CommandError
-from ..core.tasks import Event, EventType, Goal, GoalError, GoalType, place_navigate
+from ..core.tasks import Event, EventType, Goal, GoalError, GoalType, place_navigate, place_strike
 from ..core.world import WorldConfig
 from .ros_convert import StateMessages, event_msg, floats
 
@@ -368,6 +373,10 @@ class SimNode(Node):
             except GoalError as exc:
                 self._reject(f"goal {goal.id!r}: {exc}{self._kept()}", goal.id)
                 return
+        elif goal.type == GoalType.STRIKE:
+            # In the world from now (a `bob` goal from Bob's pelvis now): GOAL_SET says where.
+            s = self.sim.state()
+            goal = place_strike(goal, s.root_pos, s.root_quat)
         # An open navigate goal that this one replaces ends, with an event that says so.
         self._publish_events(self.sim.goals.replaced_by(goal, self.sim.time))
         self.sim.set_goal(goal)
@@ -415,6 +424,9 @@ class SimNode(Node):
                 self._step_if_ready()
 
     def _take_reference(self, msg: ReferenceMotion) -> None:
+        if not msg.clip:
+            self._take_no_reference(msg)
+            return
         numbers = (msg.clip_time, msg.yaw, msg.offset.x, msg.offset.y, msg.offset.z)
         try:
             if not all(np.isfinite(numbers)):
@@ -441,6 +453,22 @@ class SimNode(Node):
         self._clips[msg.clip] = clip
         self.get_logger().info(f"reference: skill {msg.skill} ({msg.controller}), clip {msg.clip} "
                                f"from {msg.clip_time:.2f} s at step {msg.step}, root {self.sim.root_mode}")
+
+    def _take_no_reference(self, msg: ReferenceMotion) -> None:
+        """A skill that follows no clip (a prior policy, bob_policy.skills.strike_prior): no
+        ghost while it runs, and Bob's root his own; nothing to put him on."""
+        try:
+            if msg.respawn:
+                raise ValueError("a respawn needs a clip to put Bob on")
+            if self.sim.root_mode == "reference" and not self.root_per_skill:
+                raise ValueError("root_mode 'reference' carries Bob's root along a clip, and this skill follows none")
+            self.sim.set_root_mode("free")
+            self.sim.set_reference(None)
+        except ValueError as exc:
+            self._reject(f"reference for skill {msg.skill!r}: {exc}")
+            return
+        self.get_logger().info(f"reference: skill {msg.skill} ({msg.controller}) follows no clip from step "
+                               f"{msg.step}: no ghost, root free")
 
     def on_reset(self, request: ResetSim.Request, response: ResetSim.Response):
         try:
