@@ -25,6 +25,7 @@ VERBS = {
     "eval-approach": ("bob_policy.evaluation.approach_eval", "strike goals anywhere: walking over, then striking, in full physics (JSON + plot)"),
     "eval-styles": ("bob_policy.evaluation.styles_eval", "a multi-skill policy: per skill, per switch, recognition (JSON + plot)"),
     "eval-navigate": ("bob_policy.evaluation.navigate_eval", "a navigate policy on fixed goals: success, falls, stops (JSON + plot)"),
+    "eval-strike": ("bob_policy.evaluation.strike_eval", "a walk-and-strike prior on fixed targets: hits, falls, failures (JSON + plot)"),
     "clips": ("bob_retarget.cli.clips_cli", "list the shipped clips; import DeepMimic motions"),
     "retarget": ("bob_retarget.cli.retarget_cli", "BVH motion capture to Bob clips, with a quality report and a picture each"),
     "description": ("bob_description.generate", "regenerate or check Bob's URDF and MJCF from his spec"),

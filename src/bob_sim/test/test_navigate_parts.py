@@ -51,9 +51,11 @@ def test_a_goal_is_placed_when_it_takes_effect_with_its_time_limit():
         place_navigate(_navigate((0.0, 59.5), "bob"), bob, yaw_quat(np.array(0.0)), NavigateRules(), 60.0)
     with pytest.raises(GoalError, match="more than 20 m"):
         place_navigate(_navigate((25.0, 0.0)), bob, facing_y, NavigateRules(max_distance=20.0), 60.0)
-    # A message's frame: `bob` is for navigate goals; NaN is refused as for every goal.
+    # A message's frame: `bob` is for navigate and strike goals; NaN is refused as for every goal.
     with pytest.raises(GoalError, match="frame 'bob' is not 'world'"):
-        Goal.checked(GoalType.STRIKE, (0.5, 0, 1.3), 0.2, "right_foot", 0, 0, "k", StrikeConfig(), frame="bob")
+        Goal.checked(GoalType.REACH, (0.5, 0, 1.3), 0.2, "right_foot", 0, 0, "k", StrikeConfig(), frame="bob")
+    with pytest.raises(GoalError, match=r"frame 'pelvis' is not one of \['world', 'bob', 'reference'\]"):
+        Goal.checked(GoalType.STRIKE, (0.5, 0, 1.3), 0.2, "right_foot", 0, 0, "k", StrikeConfig(), frame="pelvis")
     with pytest.raises(GoalError, match="frame 'pelvis'"):
         _navigate((1.0, 0.0), "pelvis")
     with pytest.raises(GoalError, match="NaN"):

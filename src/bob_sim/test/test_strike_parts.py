@@ -12,7 +12,8 @@ from bob_sim.core.placement import Placement
 from bob_sim.core.script import Script, ScriptError, StrikeSpec, target_position
 from bob_sim.core.simulator import BobSimulator
 from bob_sim.core.strike_points import next_strike, strike_frame
-from bob_sim.core.tasks import EventType
+from bob_sim.core.tasks import EventType, Goal, GoalType, place_strike
+from bob_sim.core.world import StrikeConfig
 from bob_sim.envs.reference import ReferenceTrack
 from bob_sim.envs.rotations import heading
 from bob_sim.evaluation.timeline import EventRecord, ReferenceRecord, skill_segments, strike_attempts, strike_summary
@@ -123,6 +124,18 @@ def test_targets_in_each_frame():
     assert target_position(ref, 5.0, strike=strike_in(0.25))[1] == 5.0
     with pytest.raises(ScriptError, match="no strike"):
         target_position(ref, 5.0, strike=lambda *a: None)
+
+
+def test_a_strike_goal_in_the_bob_frame_is_placed_as_a_scripts_bob_target_when_it_takes_effect():
+    root, facing_y = (1.0, 1.0, 0.9), (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
+    goal = lambda frame: Goal.checked(GoalType.STRIKE, (0.6, 0.2, 1.35), 0.2, "right_hand", 0, 0, "p",  # noqa: E731
+                                      StrikeConfig(), frame=frame)
+    placed = place_strike(goal("bob"), root, facing_y)
+    assert placed.frame == "world" and np.allclose(placed.position, (0.8, 1.6, 1.35))
+    spec = StrikeSpec("p", "right_hand", "bob", (0.6, 0.2, 1.35))
+    assert np.allclose(placed.position, target_position(spec, 0.0, root, facing_y)[0], atol=1e-12)
+    for frame in ("world", "reference"):            # world coordinates already
+        assert np.array_equal(place_strike(goal(frame), root, facing_y).position, (0.6, 0.2, 1.35))
 
 
 def _events(*rows):

@@ -1,8 +1,13 @@
-"""`./bob bench priors RUN_DIR ...`: AMP against APP on the navigate task, the original's Table 1.
+"""`./bob bench priors RUN_DIR ...`: AMP against APP on the navigate task, the original's Table 1
+(or on walk-and-strike, issue 19's).
 
 Each RUN_DIR is a navigate run folder (`./bob train src/bob_policy/config/train/
 navigate_amp.yaml` or navigate_app.yaml, any seed), finished or still training; its
-method (AMP or APP) and seed are read from its checkpoint's metadata. For each run:
+method (AMP or APP) and seed are read from its checkpoint's metadata. The runs may
+instead be walk-and-strike ones (strike_amp.yaml, strike_app.yaml: task walk_strike),
+all of one task: their evaluation is then `./bob eval-strike`'s on its target sets
+(close 1-15 m, far 25-30 m), success a hit, and there are no original's numbers beside
+them. For each run:
 - curve: every snapshot (OUT/snapshots/samples_N, `run.snapshot_every_samples`) and
   the latest checkpoint on the fixed close-goal set (2-15 m; `--curve-goals`, 50, of
   `./bob eval-navigate`'s set), success against samples;
@@ -28,7 +33,7 @@ import shutil
 import sys
 import tempfile
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -38,12 +43,46 @@ from bob_description.results import write_results
 
 from ..checkpoints.checkpoint import DISCRIMINATOR, META, WEIGHTS, CheckpointError, read_meta, snapshots
 from .navigate_eval import GoalSet, evaluate_navigate, save_figure
+from .strike_eval import TargetSet, evaluate_strike
 
 METHODS = ("amp", "app")
 # Issue 18's Table 1 of the original (iterations at about 4,096 samples each).
 ORIGINAL = {"amp": {"iterations": 22500, "far": 0.85, "close": 0.9},
             "app": {"iterations": 20000, "far": 0.75, "close": 1.0}}
 ORIGINAL_SAMPLES_PER_ITERATION = 4096
+
+
+@dataclass(frozen=True)
+class Bench:
+    """A task the benchmark takes runs of: its evaluation, its sets and what success is."""
+    task: str                 # the runs' one env task
+    sets: type                # its evaluation sets (GoalSet, TargetSet: .named(name, n, seed))
+    evaluate: Callable        # (folder, set, worlds, threads, log=) -> result
+    success: str              # the summary's key of success (its count, rate, wilson95)
+    time: str                 # the summary's key of the time to success
+    items: str                # what a set holds: "goals", "targets"
+    verb: str                 # the evaluation's cache files: <verb>_<set>_<n>_seed<seed>.json
+    title: str
+    original: Optional[dict]  # the original's numbers per method, where there are any
+    configs: str
+
+
+BENCHES = {
+    "navigate": Bench("navigate", GoalSet, evaluate_navigate, "success", "time_to_success_s", "goals",
+                      "eval_navigate", "Navigate", ORIGINAL, "navigate_amp.yaml and navigate_app.yaml"),
+    "walk_strike": Bench("walk_strike", TargetSet, evaluate_strike,
+                         "hit", "time_to_hit_s", "targets", "eval_strike", "Walk and strike", None,
+                         "strike_amp.yaml and strike_app.yaml"),
+}
+
+
+def bench_of(item_set) -> Bench:
+    """The task an evaluation set is of."""
+    return next(b for b in BENCHES.values() if isinstance(item_set, b.sets))
+
+
+def _size(item_set) -> int:
+    return item_set.goals if isinstance(item_set, GoalSet) else item_set.targets
 
 
 class BenchError(ValueError):
@@ -80,18 +119,21 @@ class Evaluations:
         self.worlds, self.threads, self.cache, self.log = worlds, threads, cache, log
         self.computed = self.reused = 0
 
-    def _cache_path(self, folder: Path, goal_set: GoalSet) -> Path:
-        name = f"eval_navigate_{goal_set.name}_{goal_set.goals}_seed{goal_set.seed}.json"
+    def _cache_path(self, folder: Path, goal_set) -> Path:
+        name = f"{bench_of(goal_set).verb}_{goal_set.name}_{_size(goal_set)}_seed{goal_set.seed}.json"
         if self.cache is None:
             return folder / name
         return self.cache / folder.parents[1 if folder.parent.name == "snapshots" else 0].name / folder.name / name
 
-    def get(self, folder: Path, goal_set: GoalSet) -> dict:
+    def get(self, folder: Path, goal_set) -> dict:
+        """The evaluation of the checkpoint in `folder` on `goal_set` (a GoalSet or a TargetSet)."""
         folder = Path(folder)
+        bench = bench_of(goal_set)
         with tempfile.TemporaryDirectory(prefix="bench_priors_") as tmp:
             judged = _stable_copy(folder, Path(tmp) / "ckpt") if folder.name == "latest" else folder
             meta = read_meta(judged)
-            key = {"set": {**asdict(goal_set), "distance": [float(v) for v in goal_set.distance]},
+            key = {"set": {**asdict(goal_set), **{k: [float(v) for v in getattr(goal_set, k)]
+                                                   for k in ("distance", "height") if hasattr(goal_set, k)}},
                    "samples": meta.get("training", {}).get("samples"), "weights_sha256": _sha(judged / WEIGHTS)}
             path = self._cache_path(folder, goal_set)
             if path.exists():
@@ -102,8 +144,9 @@ class Evaluations:
                         return cached["result"]
                 except (json.JSONDecodeError, AttributeError):
                     pass                 # unreadable: evaluated again and rewritten
-            self.log(f"[bench priors] {folder} ({key['samples']} samples): {goal_set.goals} {goal_set.name} goals")
-            result = evaluate_navigate(judged, goal_set, self.worlds, self.threads, log=self.log)
+            self.log(f"[bench priors] {folder} ({key['samples']} samples): {_size(goal_set)} {goal_set.name} "
+                     f"{bench.items}")
+            result = bench.evaluate(judged, goal_set, self.worlds, self.threads, log=self.log)
         result["policy"] = str(folder)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp_path = path.with_suffix(".json.tmp")
@@ -115,7 +158,7 @@ class Evaluations:
 
 def run_points(run: Path) -> tuple[dict, list[Path]]:
     """A run's metadata (its latest checkpoint's) and its checkpoints in samples order:
-    its snapshots, then latest where it is newer."""
+    its snapshots, then latest where it is newer (`run_task` says which task)."""
     run = Path(run)
     kept = snapshots(run)
     latest = run / "latest"
@@ -128,9 +171,10 @@ def run_points(run: Path) -> tuple[dict, list[Path]]:
         raise BenchError(f"{run}: {exc}") from None
     kind = (meta.get("adversarial") or {}).get("kind")
     tasks = [t.get("kind") for t in meta.get("config", {}).get("env", {}).get("tasks") or []]
-    if kind not in METHODS or tasks != ["navigate"]:
-        raise BenchError(f"{run}: not an AMP or APP navigate run (adversarial kind {kind!r}, tasks {tasks}); "
-                         "bench priors compares runs of navigate_amp.yaml and navigate_app.yaml")
+    if kind not in METHODS or len(tasks) != 1 or tasks[0] not in BENCHES:
+        raise BenchError(f"{run}: not an AMP or APP navigate run, nor a walk-and-strike one (adversarial kind "
+                         f"{kind!r}, tasks {tasks}); bench priors compares runs of "
+                         f"{' or of '.join(b.configs for b in BENCHES.values())}")
     points = [kept[s] for s in sorted(kept)]
     samples = int(meta.get("training", {}).get("samples", 0))
     if (latest / META).exists() and (not kept or samples > max(kept)):
@@ -138,13 +182,23 @@ def run_points(run: Path) -> tuple[dict, list[Path]]:
     return meta, points
 
 
-def bench_run(run: Path, evals: Evaluations, curve: GoalSet, close: GoalSet, far: GoalSet, converged: float) -> dict:
+def run_task(meta: dict) -> str:
+    """The one env task of a run's checkpoint metadata (run_points has checked it)."""
+    return meta["config"]["env"]["tasks"][0]["kind"]
+
+
+def bench_run(run: Path, evals: Evaluations, curve, close, far, converged: float) -> dict:
     meta, points = run_points(run)
+    bench = bench_of(curve)
+    if run_task(meta) != bench.task:
+        raise BenchError(f"{run}: a {run_task(meta)} run among {bench.task} runs; bench priors compares the runs "
+                         "of one task at a time")
+    ok = bench.success
     rows = []
     for folder in points:
         r = evals.get(folder, curve)
         rows.append({"checkpoint": str(folder), "samples": r["samples"], "iterations": r["iterations"],
-                     "success": r["summary"]["success"]["rate"], "wilson95": r["summary"]["success"]["wilson95"],
+                     "success": r["summary"][ok]["rate"], "wilson95": r["summary"][ok]["wilson95"],
                      "fall": r["summary"]["fall"]["rate"]})
     first = next((p for p in rows if p["success"] >= converged), None)
     best = max(rows, key=lambda p: (p["success"], -p["samples"]))
@@ -152,11 +206,14 @@ def bench_run(run: Path, evals: Evaluations, curve: GoalSet, close: GoalSet, far
     for goal_set in (close, far):
         r = evals.get(points[-1], goal_set)
         s = r["summary"]
-        final[goal_set.name] = {"success": s["success"]["rate"], "wilson95": s["success"]["wilson95"],
-                                "fall": s["fall"]["rate"], "goals": s["goals"], "timeout": s["timeout"],
-                                "time_to_success_s": s["time_to_success_s"], "stop": s["stop"]}
+        final[goal_set.name] = {"success": s[ok]["rate"], "wilson95": s[ok]["wilson95"],
+                                "fall": s["fall"]["rate"], bench.items: s[bench.items], "timeout": s["timeout"],
+                                "time_to_success_s": s[bench.time],
+                                **({"stop": s["stop"]} if "stop" in s else {"failed": s["failed"],
+                                                                            "by_distance": s["by_distance"]})}
     t = meta.get("training", {})
-    return {"run": str(run), "method": meta["adversarial"]["kind"], "seed": t.get("seed"), "name": meta.get("name"),
+    return {"run": str(run), "task": bench.task, "method": meta["adversarial"]["kind"], "seed": t.get("seed"),
+            "name": meta.get("name"),
             "samples": t.get("samples"), "iterations": t.get("iterations"), "final_checkpoint": str(points[-1]),
             "curve": rows,
             "convergence": ({"reached": True, "samples": first["samples"], "iterations": first["iterations"]}
@@ -178,8 +235,8 @@ def mean_interval(values: list) -> dict:
     return {"n": len(v), "mean": mean, "ci95": [mean - half, mean + half]}
 
 
-def table(runs: list[dict], converged: float) -> dict:
-    """Per method: Table 1's rows over its seeds."""
+def table(runs: list[dict], converged: float, original: Optional[dict] = ORIGINAL) -> dict:
+    """Per method: Table 1's rows over its seeds (beside `original`'s numbers, where given)."""
     out = {}
     for method in METHODS:
         mine = [r for r in runs if r["method"] == method]
@@ -197,8 +254,9 @@ def table(runs: list[dict], converged: float) -> dict:
             "close_falls": mean_interval([r["final"]["close"]["fall"] for r in mine]),
             "far_falls": mean_interval([r["final"]["far"]["fall"] for r in mine]),
             "samples_trained": mean_interval([r["samples"] for r in mine]),
-            "original": {**ORIGINAL[method],
-                         "samples": ORIGINAL[method]["iterations"] * ORIGINAL_SAMPLES_PER_ITERATION},
+            "original": ({**original[method],
+                          "samples": original[method]["iterations"] * ORIGINAL_SAMPLES_PER_ITERATION}
+                         if original else None),
         }
     return out
 
@@ -213,13 +271,18 @@ def _fmt(m: dict, scale: float = 1.0, digits: int = 2, unit: str = "") -> str:
     return f"{text} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def markdown(tab: dict, converged: float, close: GoalSet, far: GoalSet) -> str:
+def markdown(tab: dict, converged: float, close, far) -> str:
+    bench = bench_of(close)
     methods = [m for m in METHODS if m in tab]
-    head = "| | " + " | ".join(f"{m.upper()} (ours) | {m.upper()} (original)" for m in methods) + " |"
-    lines = [head, "|---|" + "---|---|" * len(methods)]
+    has_original = bench.original is not None
+    head = "| | " + " | ".join(f"{m.upper()} (ours)" + (f" | {m.upper()} (original)" if has_original else "")
+                               for m in methods) + " |"
+    lines = [head, "|---|" + ("---|---|" if has_original else "---|") * len(methods)]
+    word = "success" if bench.success == "success" else "hit rate"
 
     def row(label, ours, original):
-        lines.append(f"| {label} | " + " | ".join(f"{ours(tab[m])} | {original(tab[m]['original'])}"
+        lines.append(f"| {label} | " + " | ".join(ours(tab[m]) + (f" | {original(tab[m]['original'])}"
+                                                                  if has_original else "")
                                                   for m in methods) + " |")
 
     def conv(key, scale, digits, unit, best=False):
@@ -229,7 +292,7 @@ def markdown(tab: dict, converged: float, close: GoalSet, far: GoalSet) -> str:
                 return _fmt(t[key], scale, digits, unit)
             missed = f"not reached by {n - k} of {n} seed{'s' if n > 1 else ''}"
             if best:
-                missed += " (best close success so far: " + ", ".join(
+                missed += f" (best close {word} so far: " + ", ".join(
                     f"{b:.2f}" for b in t["best_close_if_not_converged"]) + ")"
             return missed + (f"; the others {_fmt(t[key], scale, digits, unit)}" if k else "")
         return text
@@ -239,22 +302,24 @@ def markdown(tab: dict, converged: float, close: GoalSet, far: GoalSet) -> str:
                                                         if len(t["seeds"]) == 1 else "")
 
     row("seeds", seeds, lambda o: "-")
-    row(f"samples to convergence (first close success >= {converged:g})",
+    row(f"samples to convergence (first close {word} >= {converged:g})",
         conv("samples_to_convergence", 1e6, 1, " M", best=True), lambda o: f"about {o['samples'] / 1e6:.0f} M")
     row("iterations to convergence", conv("iterations_to_convergence", 1, 0, ""),
         lambda o: f"about {o['iterations']:,}")
-    row(f"success, close goals ({close.distance[0]:g}-{close.distance[1]:g} m, {close.goals})",
+    row(f"{word}, close {bench.items} ({close.distance[0]:g}-{close.distance[1]:g} m, {_size(close)})",
         lambda t: _fmt(t["close_success"]), lambda o: f"{o['close']}")
-    row(f"success, far goals ({far.distance[0]:g}-{far.distance[1]:g} m, {far.goals})",
+    row(f"{word}, far {bench.items} ({far.distance[0]:g}-{far.distance[1]:g} m, {_size(far)})",
         lambda t: _fmt(t["far_success"]), lambda o: f"{o['far']}")
-    row("falls, close / far goals", lambda t: f"{_fmt(t['close_falls'])} / {_fmt(t['far_falls'])}", lambda o: "-")
+    row(f"falls, close / far {bench.items}", lambda t: f"{_fmt(t['close_falls'])} / {_fmt(t['far_falls'])}",
+        lambda o: "-")
     row("samples trained", lambda t: _fmt(t["samples_trained"], 1e6, 1, " M"), lambda o: "-")
     note = ("Means over seeds, [95 % t-interval]; convergence is judged on the learning curve's "
-            "evaluations; the original's samples are its iterations x 4,096.")
+            "evaluations" + ("; the original's samples are its iterations x 4,096." if has_original else
+                             f"; {bench.title.lower()}: no original's numbers to set beside these."))
     return "\n".join(lines) + "\n\n" + note + "\n"
 
 
-def plot_curves(runs: list[dict], path: Path, converged: float, curve: GoalSet) -> Path:
+def plot_curves(runs: list[dict], path: Path, converged: float, curve) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -281,21 +346,38 @@ def plot_curves(runs: list[dict], path: Path, converged: float, curve: GoalSet) 
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlim(left=0)
     ax.set_xlabel("samples (M)")
-    ax.set_ylabel(f"success, close goals ({curve.goals}, {curve.distance[0]:g}-{curve.distance[1]:g} m)")
+    bench = bench_of(curve)
+    word = "success" if bench.success == "success" else "hit rate"
+    ax.set_ylabel(f"{word}, close {bench.items} ({_size(curve)}, {curve.distance[0]:g}-{curve.distance[1]:g} m)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title("Navigate: close-goal success against samples (thin: each seed)", fontsize=10)
+    ax.set_title(f"{bench.title}: close-{bench.items[:-1]} {word} against samples (thin: each seed)", fontsize=10)
     return save_figure(fig, path)
 
 
-def bench_priors(runs: list[Path], curve: GoalSet, close: GoalSet, far: GoalSet, converged: float = 0.9,
+def runs_task(runs: list[Path]) -> Bench:
+    """The one task of all `runs` (a BenchError where a run is not a prior's of a task the
+    benchmark knows, or the runs are of several)."""
+    tasks = {Path(r): run_task(run_points(Path(r))[0]) for r in runs}
+    if len(set(tasks.values())) > 1:
+        raise BenchError("runs of several tasks (" + ", ".join(f"{r}: {t}" for r, t in tasks.items()) +
+                         "); bench priors compares the runs of one task at a time")
+    return BENCHES[next(iter(tasks.values()))]
+
+
+def bench_priors(runs: list[Path], curve, close, far, converged: float = 0.9,
                  worlds: int = 200, threads: int = 0, cache: Optional[Path] = None,
                  log: Callable[[str], None] = print) -> dict:
+    """Table 1 over `runs` (all of the task of the sets: GoalSets for navigate runs,
+    TargetSets for walk-and-strike ones)."""
+    bench = bench_of(curve)
     evals = Evaluations(worlds, threads, cache, log)
     results = [bench_run(Path(r), evals, curve, close, far, converged) for r in runs]
-    tab = table(results, converged)
-    return {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "converged_at": converged,
-            "sets": {s.name if s is not curve else "curve": {**asdict(s), "distance": list(s.distance)}
+    tab = table(results, converged, bench.original)
+    return {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "task": bench.task, "converged_at": converged,
+            "sets": {s.name if s is not curve else "curve": {**asdict(s), **{k: list(getattr(s, k)) for k in
+                                                                               ("distance", "height")
+                                                                               if hasattr(s, k)}}
                      for s in (curve, close, far)},
             "table": tab, "markdown": markdown(tab, converged, close, far), "runs": results,
             "evaluations": {"computed": evals.computed, "cached": evals.reused},
@@ -305,9 +387,12 @@ def bench_priors(runs: list[Path], curve: GoalSet, close: GoalSet, far: GoalSet,
 def main(argv: Optional[list[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="bob bench priors", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR", help="navigate run folders (AMP and APP)")
-    parser.add_argument("--curve-goals", type=int, default=50, help="close goals per learning-curve point")
-    parser.add_argument("--final-goals", type=int, default=200, help="close and far goals for the final checkpoint")
+    parser.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR",
+                        help="navigate run folders (AMP and APP), or walk-and-strike ones")
+    parser.add_argument("--curve-goals", type=int, default=50,
+                        help="close goals (or targets) per learning-curve point")
+    parser.add_argument("--final-goals", type=int, default=200,
+                        help="close and far goals (or targets) for the final checkpoint")
     parser.add_argument("--seed", type=int, default=0, help="the evaluation sets' seed")
     parser.add_argument("--converged", type=float, default=0.9, help="close success that counts as converged")
     parser.add_argument("--worlds", type=int, default=200, help="Bobs stepped together")
@@ -318,9 +403,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = parser.parse_args(argv)
     log = lambda m: print(m, file=sys.stderr, flush=True)       # noqa: E731
     try:
-        curve = GoalSet.named("close", args.curve_goals, args.seed)
-        close = GoalSet.named("close", args.final_goals, args.seed)
-        far = GoalSet.named("far", args.final_goals, args.seed)
+        sets = runs_task(args.runs).sets
+        curve = sets.named("close", args.curve_goals, args.seed)
+        close = sets.named("close", args.final_goals, args.seed)
+        far = sets.named("far", args.final_goals, args.seed)
         result = bench_priors(args.runs, curve, close, far, args.converged, args.worlds, args.threads, args.cache,
                               log)
     except (BenchError, CheckpointError, ValueError, OSError) as exc:

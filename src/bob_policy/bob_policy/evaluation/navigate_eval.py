@@ -252,7 +252,7 @@ def wilson(k: int, n: int) -> list:
     return [round(float(ci.low), 4), round(float(ci.high), 4)]
 
 
-def _quantiles(values) -> dict:
+def quantiles(values) -> dict:
     v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=float)
     if not len(v):
         return {"median": None, "p90": None}
@@ -269,10 +269,10 @@ def summarise(rows: list[dict], stop: StopRule = StopRule()) -> dict:
                         "wilson95": wilson(count["success"], n)},
             "fall": {"count": count["fall"], "rate": round(count["fall"] / n, 4), "wilson95": wilson(count["fall"], n)},
             "timeout": count["timeout"], "nan": count["nan"],
-            "time_to_success_s": _quantiles(r["time_s"] for r in ok),
-            "path_m": _quantiles(r["path_m"] for r in ok),
-            "path_over_distance": _quantiles(r["path_m"] / r["distance_m"] for r in ok if r["distance_m"] > 1.0),
-            "stop": {"successes": len(ok), "speed_after_m_s": _quantiles(r["speed_after_m_s"] for r in ok),
+            "time_to_success_s": quantiles(r["time_s"] for r in ok),
+            "path_m": quantiles(r["path_m"] for r in ok),
+            "path_over_distance": quantiles(r["path_m"] / r["distance_m"] for r in ok if r["distance_m"] > 1.0),
+            "stop": {"successes": len(ok), "speed_after_m_s": quantiles(r["speed_after_m_s"] for r in ok),
                      "stopped": len(stopped), "stayed_within_radius": sum(bool(r["stayed"]) for r in ok),
                      "fell_after": sum(bool(r["fell_after"]) for r in ok)}}
 
@@ -382,14 +382,26 @@ def main(argv: Optional[list[str]] = None) -> int:
     except (CheckpointError, ValueError) as exc:
         print(f"bob eval-navigate: {exc}", file=sys.stderr)
         return 2
-    out = args.out or Path("runs") / "eval_navigate" / folder.name / args.set
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "navigate_eval.json").write_text(json.dumps(result, indent=2) + "\n")
-    picture = plot(result, out / "navigate_eval.png")
-    print(json.dumps({k: v for k, v in result.items() if k not in ("goals", "paths")}, indent=2))
-    print(describe(result))
-    print(f"json    {out / 'navigate_eval.json'}\nplot    {picture}")
+    write_report(args.out or Path("runs") / "eval_navigate" / run_name(folder) / args.set, "navigate_eval", result,
+                 plot, describe, ("goals", "paths"))
     return 0
+
+
+def run_name(folder: Path) -> str:
+    """A checkpoint folder's name for an output folder: a run's `latest` by its run's name."""
+    folder = Path(folder)
+    return folder.parent.name if folder.name == "latest" else folder.name
+
+
+def write_report(out: Path, stem: str, result: dict, plot: Callable, describe: Callable, hide: tuple) -> None:
+    """An evaluation's OUT/STEM.json and OUT/STEM.png; its summary (less `hide`) and
+    description printed, then where the files are."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{stem}.json").write_text(json.dumps(result, indent=2) + "\n")
+    picture = plot(result, out / f"{stem}.png")
+    print(json.dumps({k: v for k, v in result.items() if k not in hide}, indent=2))
+    print(describe(result))
+    print(f"json    {out / f'{stem}.json'}\nplot    {picture}")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ by package name (as they run the policy node), hand it the app's arguments as JS
 and read one JSON line back:
 
     app_plan imitation '{"policy": "walk"}'               -> {"reference_clip": "deepmimic/walk"}
-    app_plan strike '{"policy_set": "strike", "initial_skill": ""}'
+    app_plan strike '{"policy_set": "strike", "initial_skill": "", "prior": ""}'
     app_plan styles '{"policy": "walk_styles", "skill_set": "walk_styles", "initial_skill": ""}'
     app_plan shipped-styles '{"name": "walk_styles"}'     -> {"folder": PATH or null}
 
@@ -27,10 +27,18 @@ def policy_clip(policy: str) -> str:
     return read_meta(resolve_policy(policy))["config"]["env"]["clip"]
 
 
-def strike_clip(policy_set: str, initial: str) -> str:
-    """The initial skill's reference clip, resolved as the policy node will resolve it."""
+def strike_clip(policy_set: str, initial: str, prior: str = "") -> str:
+    """The initial skill's reference clip, resolved as the policy node will resolve it;
+    a set's prior (`prior:`, or `prior` in its place) checked as the policy node will
+    check it, a StrikePriorError saying why it cannot run."""
     from ..skills.policy_sets import PolicySetError, load_policy_set, resolve_skill
+    from ..skills.strike_prior import check_strike_prior, resolve_strike_prior
     pset = load_policy_set(policy_set)
+    if pset.prior is not None:
+        check_strike_prior(resolve_strike_prior(prior or pset.prior.policy))
+    elif prior:
+        raise PolicySetError(f"policy set {pset.name!r} has no prior (`prior:`); prior:={prior!r} is for a set "
+                             "with one, e.g. strike_anywhere")
     resolved = {}
     for spec in pset.skills:
         try:
@@ -64,7 +72,8 @@ def navigate_plan(policy: str, initial: str) -> dict:
 
 PLANS = {
     "imitation": lambda a: {"reference_clip": policy_clip(a["policy"])},
-    "strike": lambda a: {"reference_clip": strike_clip(a["policy_set"], a.get("initial_skill", ""))},
+    "strike": lambda a: {"reference_clip": strike_clip(a["policy_set"], a.get("initial_skill", ""),
+                                                       a.get("prior", ""))},
     "styles": lambda a: {"reference_clip": styles_clip(a["policy"], a["skill_set"], a.get("initial_skill", ""),
                                                        a.get("recover_after_fall", 2.0))},
     "shipped-styles": lambda a: {"folder": shipped_styles(a["name"])},

@@ -10,7 +10,11 @@ simulator in lock-step as well as in real time. The controller comes from the
   path) run by the skill manager (bob_policy.skills.manager): skills switched on
   /skill_select and by strike goals on /task_goal, hits from /bob/events; each
   skill's reference goes out on /bob/reference, each switch as a SKILL_CHANGED
-  event, refused input as a REJECTED event;
+  event, refused input as a REJECTED event. A set with a prior (`prior:`; the
+  `prior` parameter, a checkpoint folder or shipped name, in its place) hands it the
+  strike goals it takes, shown where the simulator placed them (its GOAL_SET event:
+  bob_policy.skills.strike_prior); a prior that is not a complete walk-and-strike
+  prior is refused at start-up with the reason;
 - `styles`: one multi-skill policy (`policy`) for the skills of a skill set
   (`skill_set`: a name in bob_sim's config/skill_sets/ or a YAML path), the skill
   chosen by the one-hot it feeds the network (bob_policy.skills.styles): /skill_select by
@@ -114,7 +118,8 @@ class TaskSync:
     topics, which keep no order with /bob/state: a strike policy would see a target one
     step early or late from run to run, and a lock-step run would not repeat. So a
     state waits here, for at most MAX_WAIT_S of wall-clock time, for
-      - the TaskGoal it names, if this node has not had it yet;
+      - the TaskGoal it names, if this node has not had it yet, and for one shown where
+        the simulator placed it (`placing`: a `bob` goal, a prior's), its GOAL_SET;
       - the end event of the goal this node pursues, once a state names no goal after
         one that named it (a goal replaced by another ends without one)."""
 
@@ -123,6 +128,8 @@ class TaskSync:
 
     def __init__(self):
         self.seen: set[str] = set()         # ids of the TaskGoals received
+        self.placing: set[str] = set()      # ... of those, the ones shown where the simulator placed them
+        self.placed: set[str] = set()       # ids of the goals the simulator set (GOAL_SET)
         self.named = ""                     # the goal the last state answered named
         self.held = None                    # the state waiting
         self._since: Optional[tuple[tuple, float]] = None    # (what is waited for, wall-clock) since when
@@ -133,7 +140,7 @@ class TaskSync:
         simulator replaced by another (a goal this node does not pursue, say) ends without
         an event, and waiting for one stalled each such state MAX_WAIT_S (the soak's flood)."""
         why = ""
-        if goal_id and goal_id not in self.seen:
+        if goal_id and (goal_id not in self.seen or (goal_id in self.placing and goal_id not in self.placed)):
             why = "goal"
         elif pursued and pursued == self.named and not goal_id:
             why = "end"
@@ -148,6 +155,7 @@ class TaskSync:
         if now - self._since[1] > self.MAX_WAIT_S:
             self._since = None
             self.seen.add(goal_id)
+            self.placed.add(goal_id)
             self.named = goal_id
             return "late"
         return why
@@ -166,6 +174,7 @@ class PolicyNode(Node):
         self.declare_parameter("stats_file", "")
         self.declare_parameter("skill_set", "walk_styles")
         self.declare_parameter("recover_after_fall", 2.0)
+        self.declare_parameter("prior", "")       # `skills`: the set's prior policy in place of its own
         # The simulator runs root_mode `skill`: at a handover it puts Bob on the new reference
         # and sends that state again, and the command waits for it (see on_state).
         self.declare_parameter("handover", False)
@@ -212,7 +221,8 @@ class PolicyNode(Node):
         from ..skills.policy_sets import load_policy_set
 
         pset = load_policy_set(self.get_parameter("policy_set").value)
-        self._start_manager(pset, *load_skills(pset, self.dt, log=self.get_logger().info))
+        self._start_manager(pset, *load_skills(pset, self.dt, log=self.get_logger().info,
+                                               prior=self.get_parameter("prior").value))
 
     def _start_styles(self) -> None:
         from ..skills.styles import StylesConfig, load_styles
@@ -266,22 +276,26 @@ class PolicyNode(Node):
 
     def on_goal(self, msg: TaskGoal) -> None:
         self._task.seen.add(msg.id)
+        if self.manager.placed_by_simulator(msg.type, msg.limb, msg.header.frame_id or "world"):
+            self._task.placing.add(msg.id)          # shown where the simulator placed it: its GOAL_SET too
         if not self._early.hold(stamp_to_sec(msg.header.stamp), msg):
             self._goal(msg)
         self._answer_held()
 
     def _goal(self, msg: TaskGoal) -> None:
-        if msg.header.frame_id not in ("", "world"):
-            return          # the simulator refuses it, with the reason
         p = msg.position
         why = self.manager.set_goal(msg.type, (p.x, p.y, p.z), msg.radius, msg.limb, msg.min_speed, msg.timeout,
-                                    msg.id, active_from=stamp_to_sec(msg.header.stamp))
+                                    msg.id, active_from=stamp_to_sec(msg.header.stamp),
+                                    frame=msg.header.frame_id or "world")
         if why:
             self.get_logger().warning(f"not pursued: {why}")
         self._flush_events()
 
     def on_event(self, msg: TaskEvent) -> None:
         if msg.source != SOURCE:
+            if msg.type == TaskEvent.GOAL_SET and msg.detail == "strike":
+                self.manager.place(msg.goal_id, (msg.position.x, msg.position.y, msg.position.z))
+                self._task.placed.add(msg.goal_id)
             self.manager.on_event(msg.type, msg.goal_id, msg.source)
             self._answer_held()
 

@@ -27,6 +27,12 @@ After a fall (the simulator's FALL event), a set with `recover_after_fall` puts 
 back on his feet once he has lain that long: the initial skill restarts where he lies,
 and the simulator places him on its reference (a RESPAWN event). Bob has no policy
 for getting up; without this he would lie there for the rest of the run.
+A set with a prior (`prior:`, bob_policy.skills.strike_prior) hands it the strike goals
+for its limb in its frames (`world`, `bob`), within its distance: a skill with no
+reference, which /skill_select does not name; it is switched to at the running skill's
+safe moment with no frame to match, and left, once its goal has ended, for the initial
+skill as any skill is. A selection while it runs is the user's: the prior is left and
+its goal is left to the simulator to end; the specialists are not shown it.
 A learned imitation policy was trained from reference state initialisation:
 started on a reference frame, in that frame's pose. Matched this way, the new
 policy's first observation is close to a state it has been trained on. A blend
@@ -112,7 +118,7 @@ class StrikeInput:
 
 class SkillController(Protocol):
     name: str                     # "policy:<name>" or "clip_tracking:<clip>"
-    track: ReferenceTrack         # its reference at the control rate
+    track: Optional[ReferenceTrack]   # its reference at the control rate (None: a prior, which follows none)
     takes_strike: bool            # its observation has the strike part
     planted: np.ndarray           # (frames, 2) bool: FEET planted in the reference, per track frame
 
@@ -196,8 +202,12 @@ class SkillManager:
         self.world_strike = world_strike          # bob_sim.core.world.StrikeConfig: checks goals as the simulator does
         self.skills = policy_set.names
         self.pending: list[Event] = []            # events to publish with the next state
-        if initial and initial not in controllers:
-            self.reject(f"initial skill {initial!r} is not available; skills: {sorted(controllers)}")
+        # The prior policy (bob_policy.skills.strike_prior) where the set has one and it loaded.
+        prior = policy_set.prior
+        self.prior = prior.name if prior is not None and prior.name in controllers else None
+        if initial and (initial not in controllers or initial not in self.skills):
+            self.reject(f"initial skill {initial!r} is not available; skills: "
+                        f"{sorted(k for k in controllers if k in self.skills)}")
             initial = None
         initial = initial or policy_set.initial
         if initial not in controllers:
@@ -207,6 +217,8 @@ class SkillManager:
         self.initial = initial
         self.matchers = {}
         for name, c in controllers.items():
+            if c.track is None:
+                continue            # the prior: switched to with nothing to match
             spec = policy_set.skill(name)
             body = list(body_names).index(spec.strike) if spec.strike in body_names else None
             self.matchers[name] = PoseMatcher(c.track, match_window(spec, c.track, body),
@@ -228,6 +240,9 @@ class SkillManager:
         # A strike policy's target while no goal is open (PolicySkill.idle_target): (target, strike frame).
         self.idle: Optional[tuple] = None
         self.fallen_at: Optional[float] = None    # when the simulator last reported a fall
+        self.placed: dict[str, np.ndarray] = {}   # goal id -> where the simulator placed it (GOAL_SET), world
+        self.last_root: Optional[np.ndarray] = None   # Bob's pelvis in the last state
+        self.prior_view: Optional[list] = None    # what the prior was shown last: [goal id, target, hit]
 
     def _approach(self, policy_set: PolicySet, body_names: Sequence[str]):
         """The set's walking over to strike goals (bob_policy.skills.approach), or None:
@@ -274,14 +289,17 @@ class SkillManager:
         return list(r.notes) if r is not None else ["nothing in its `use` list loaded"]
 
     def set_goal(self, msg_type: int, position, radius: float, limb: str, min_speed: float, timeout: float,
-                 goal_id: str, active_from: float = 0.0) -> Optional[str]:
+                 goal_id: str, active_from: float = 0.0, frame: str = "world") -> Optional[str]:
         """A /task_goal message; returns the reason when the manager does not pursue it.
         A goal stamped ahead (`active_from`, simulation time) selects its skill at once,
         so the switch is done by then; its target is in the observation from then on,
-        as the simulator watches it from then on."""
+        as the simulator watches it from then on. A strike goal's `frame` (world, bob,
+        reference: bob_sim.core.tasks.STRIKE_FRAMES) decides whether the prior takes it;
+        a `bob` one is shown where the simulator placed it (`place`)."""
         from bob_sim.core.tasks import GoalError
         try:
-            goal = Goal.checked(msg_type, position, radius, limb, min_speed, timeout, goal_id, self.world_strike)
+            goal = Goal.checked(msg_type, position, radius, limb, min_speed, timeout, goal_id, self.world_strike,
+                                frame=frame)
         except GoalError as exc:
             # The simulator refuses it too (same rule) and says so with a REJECTED event.
             return f"goal {goal_id!r}: {exc}"
@@ -291,6 +309,13 @@ class SkillManager:
         if goal.type != GoalType.STRIKE:
             return self.reject(f"goal {goal_id!r}: no skill of policy set {self.set.name!r} pursues "
                                 f"{GoalType(goal.type).name.lower()} goals; keeping {self.wanted!r}", goal_id)
+        if self.takes_prior(goal.type, goal.limb, goal.frame):
+            far = self._beyond_prior(goal)
+            if far:
+                return self.reject(f"goal {goal_id!r}: {far}; keeping {self.wanted!r}", goal_id)
+            self.goal, self.goal_skill, self.hit, self.goal_from = goal, self.prior, False, active_from
+            self._want(self.prior)
+            return None
         skill = next((s.name for s in self.set.skills if s.strike == goal.limb and s.name in self.controllers), None)
         if skill is None:
             limbs = sorted({s.strike for s in self.set.skills if s.strike and s.name in self.controllers})
@@ -303,11 +328,54 @@ class SkillManager:
             self._want(skill)
         return None
 
+    def takes_prior(self, msg_type: int, limb: str, frame: str) -> bool:
+        """Whether a goal of this type, limb and frame goes to the prior (a set with one)."""
+        return (self.prior is not None and msg_type == GoalType.STRIKE and limb == self.controllers[self.prior].limb
+                and (frame or "world") in self.set.prior.frames)
+
+    def placed_by_simulator(self, msg_type: int, limb: str, frame: str) -> bool:
+        """Whether a goal's target is taken from where the simulator placed it (`place`)
+        rather than from its message: a `bob` strike goal (placed when it takes effect),
+        and every goal the prior takes."""
+        return msg_type == GoalType.STRIKE and (frame == "bob" or self.takes_prior(msg_type, limb, frame))
+
+    def place(self, goal_id: str, position) -> None:
+        """The simulator set a strike goal (its GOAL_SET event) at `position` (world)."""
+        self.placed[goal_id] = np.asarray(position, dtype=float)[:3].copy()
+
+    def _beyond_prior(self, goal: Goal) -> str:
+        """Why a goal is too far from Bob for the prior ("" where it is not): farther than
+        the set's `max_distance`, by default the farthest its training's targets lay."""
+        c = self.controllers[self.prior]
+        limit = self.set.prior.max_distance or c.prior.distance
+        if goal.frame == "bob":
+            d = float(np.hypot(goal.position[0], goal.position[1]))
+        elif self.last_root is not None:
+            d = float(np.hypot(*(np.asarray(goal.position[:2], float) - self.last_root[:2])))
+        else:
+            return ""
+        if d <= limit + 1e-9:
+            return ""
+        return (f"{d:.1f} m from Bob, farther than the {limit:g} m the prior {self.prior!r} takes goals within "
+                f"(its training's targets lay within {c.prior.distance:g} m)")
+
+    def _target(self) -> Optional[np.ndarray]:
+        """The open goal's target in the world: where the simulator placed it, or for a
+        `world` or `reference` goal a specialist pursues, where its message put it (the
+        same place); None while a goal shown as placed is not placed yet."""
+        g = self.goal
+        if g.id in self.placed:
+            return self.placed[g.id]
+        return None if g.frame == "bob" or self.goal_skill == self.prior else np.asarray(g.position, float)
+
     def _end_goal(self) -> None:
         was = self.goal_skill
-        if self.goal is not None and math.isfinite(self.last_time):
+        target = self._target() if self.goal is not None else None
+        if target is not None and math.isfinite(self.last_time):
             # Shown as hit from now until training would replace it, then the idle targets.
-            self.idle = (np.asarray(self.goal.position, float), self.frame(self.last_time))
+            self.idle = (target, self.frame(self.last_time))
+        if self.goal is not None:
+            self.placed.pop(self.goal.id, None)
         self.goal, self.goal_skill = None, None
         walking_over = self.approach is not None and self.approach.steering and self.wanted in self.approach.skills
         if self.approach is not None:
@@ -319,6 +387,8 @@ class SkillManager:
         """A /bob/events message from the simulator: falls, hits and ends of the strike goal."""
         if event_type == EventType.FALL and source != "bob_policy" and self.fallen_at is None:
             self.fallen_at = self.last_time
+        if event_type == EventType.HIT and self.prior_view is not None and self.prior_view[0] == goal_id:
+            self.prior_view[2] = True           # the prior's target: hit, until the next one
         if self.goal is None or goal_id != self.goal.id:
             return
         if event_type == EventType.HIT:
@@ -348,6 +418,7 @@ class SkillManager:
             elif self._drifted(s):
                 self._resync(s, result)
         self.episode, self.last_step, self.last_time = s.episode, s.step, s.time
+        self.last_root = np.asarray(s.root_pos, dtype=float)
         c = self.controllers[self.current]
         strike = self._strike_input(s) if c.takes_strike else None
         result.targets = c.act(s, self.frame(s.time), self.placement, strike)
@@ -365,7 +436,10 @@ class SkillManager:
             return
         if self.approach.struck:
             self.approach.start()       # it struck and missed, the goal still open: walk over again
-        skill = self.approach.skill(s, self.current, self.goal_skill, self.goal.position)
+        target = self._target()
+        if target is None:
+            return
+        skill = self.approach.skill(s, self.current, self.goal_skill, target)
         if skill is not None:
             self._want(skill, s.time)
 
@@ -374,6 +448,8 @@ class SkillManager:
         last frame, or from the first of its `leave_frames` where the skill says its
         motion is done (the punch's clip steps away at 1.8 m/s after its guard is back)."""
         track = self.controllers[self.current].track
+        if track is None:
+            return              # the prior: left for the initial skill once its goal ends (_end_goal)
         leave = self.set.skill(self.current).leave_frames
         done = track.num_frames - 1 if leave is None else min(leave[0], track.num_frames - 1)
         if not track.loop and self.frame(s.time) >= done and self.wanted == self.current \
@@ -381,8 +457,11 @@ class SkillManager:
             self._want(self.initial, s.time)
 
     def _planted(self, s: SkillState) -> bool:
-        """A foot planted in the running reference now, and down for Bob too."""
+        """A foot planted in the running reference now, and down for Bob too (a skill with
+        no reference, the prior: a foot of Bob's on the floor)."""
         c = self.controllers[self.current]
+        if c.track is None:
+            return bool(np.any(s.foot_contact))
         i = c.index(self.frame(s.time))
         planted = c.planted[i]
         if not planted.any():
@@ -487,6 +566,8 @@ class SkillManager:
         if a is None:
             return False
         ta, tb = self.controllers[a].track, self.controllers[b].track
+        if ta is None or tb is None:
+            return False
         return ta.joint_pos.shape == tb.joint_pos.shape and np.array_equal(ta.joint_pos, tb.joint_pos) \
             and np.array_equal(ta.root_pos, tb.root_pos)
 
@@ -494,6 +575,14 @@ class SkillManager:
         c = self.controllers[skill]
         t = c.track
         waited = s.time - self.wanted_since
+        if t is None:
+            # The prior follows no reference: nothing to match or place; it acts from Bob's state.
+            self.placement = Placement(s.time, s.time)
+            result.log.append(f"skill {self.current!r} -> {skill!r} at t={s.time:.2f} s (after {waited:.2f} s): "
+                              "follows no reference")
+            self.current = skill
+            self._announce(s, result)
+            return
         if self._same_reference(self.current, skill):
             # Two skills on one clip (an imitation policy and a strike policy trained on it):
             # the reference goes on where it is; there is nothing to match.
@@ -546,8 +635,25 @@ class SkillManager:
         result.reference = ReferenceChange(s.episode, s.step, s.time, self.current, r.controller, r.stand_in,
                                            r.clip, self.placement, hold_root=r.kind == "clip_tracking",
                                            respawn=respawn)
-        result.handover = held and not result.reference.hold_root
+        # (A skill with no clip gives the simulator nothing to put Bob on: his root is just freed.)
+        result.handover = held and not result.reference.hold_root and bool(r.clip)
         self.reference = result.reference
+
+    def _prior_input(self, s: SkillState) -> StrikeInput:
+        """What the prior is shown: its goal's target where the simulator placed it, from
+        the step the simulator watches it (so a goal the simulator refused never reaches
+        it), the hit flag 0; once that goal has ended (hit, timed out, failed) and until
+        Bob is back on the initial skill, the same target, flagged 1 if the simulator
+        reported it hit, until the next goal is shown. Before any goal, a target at Bob's
+        pelvis, flagged hit: nothing to strike, as in training after a hit."""
+        g = self.goal
+        if g is not None and self.goal_skill == self.prior and self._in_view(s) and g.id in self.placed:
+            if self.prior_view is None or self.prior_view[0] != g.id:
+                self.prior_view = [g.id, self.placed[g.id], False]
+        elif self.prior_view is None:
+            self.prior_view = ["", np.asarray(s.root_pos, dtype=float).copy(), True]
+        _, target, hit = self.prior_view
+        return StrikeInput(target, hit)
 
     def _in_view(self, s: SkillState) -> bool:
         """The goal is in the strike policy's view: from the step the simulator watches it
@@ -559,10 +665,15 @@ class SkillManager:
     def _strike_input(self, s: SkillState) -> StrikeInput:
         """The target and hit flag a strike policy sees: its goal's, or with no goal for
         its limb the target training would show it now (PolicySkill.idle_target), hit
-        once its strike moment has passed, as after a hit in training."""
+        once its strike moment has passed, as after a hit in training. A goal handed to
+        the prior is not a specialist's (one the user selected meanwhile)."""
+        if self.current == self.prior:
+            return self._prior_input(s)
         limb = self.set.skill(self.current).strike
-        if self.goal is not None and self.goal.limb == limb and self._in_view(s):
-            return StrikeInput(self.goal.position, self.hit)
+        if self.goal is not None and self.goal.limb == limb and self.goal_skill != self.prior and self._in_view(s):
+            target = self._target()
+            if target is not None:
+                return StrikeInput(target, self.hit)
         frame = self.frame(s.time)
         self.idle = self.controllers[self.current].idle_target(self.idle, frame, s.root_pos, s.root_quat)
         return StrikeInput(self.idle[0], frame >= self.idle[1])

@@ -4,7 +4,10 @@ A *policy set* (config/policy_sets/*.yaml) names Bob's skills in index order;
 each lists what may drive it, best first: a shipped policy (or checkpoint
 folder), or `clip_tracking:<clip>` as the stand-in while the policy is not
 trained. It also says which skills take strike goals and with which limb, the
-skill an episode starts with, and how switches happen (bob_policy.skills.manager).
+skill an episode starts with, and how switches happen (bob_policy.skills.manager);
+optionally how strike goals out of the specialists' reach are pursued: walked over
+to with its walking skills (`approach:`, bob_policy.skills.approach) or handed to a
+prior policy that walks over and strikes (`prior:`, bob_policy.skills.strike_prior).
 """
 from __future__ import annotations
 
@@ -75,6 +78,20 @@ class ApproachConfig:
 
 
 @dataclass(frozen=True)
+class PriorConfig:
+    """Strike goals anywhere for a prior policy that walks Bob over and strikes
+    (bob_policy.skills.strike_prior): a goal for its limb in one of `frames` goes to it.
+    It is a skill of the set that /skill_select does not name (no index, no one-hot)."""
+    policy: str = ""              # a shipped policy's name or a checkpoint folder; "": the shipped default
+    name: str = "strike_prior"    # the skill's name (SKILL_CHANGED, /bob/reference, reports)
+    frames: tuple = ("world", "bob")      # the goal frames it takes; `reference` goals stay the specialists'
+    max_distance: Optional[float] = None  # m from Bob's pelvis; farther goals are refused (None: its training's)
+
+
+PRIOR_FRAMES = ("world", "bob", "reference")    # the strike goal frames (bob_sim.core.tasks.STRIKE_FRAMES)
+
+
+@dataclass(frozen=True)
 class PolicySet:
     name: str
     initial: str
@@ -85,12 +102,17 @@ class PolicySet:
     # Simulated s Bob lies fallen before he is put back on his feet (0: he stays down).
     recover_after_fall: float = 0.0
     approach: Optional[ApproachConfig] = None   # none: strike goals go to their skill at once
+    prior: Optional[PriorConfig] = None         # none: strike goals go to the specialists
 
     @property
     def names(self) -> list[str]:
+        """The skills /skill_select names, in index order (the prior is not one of them)."""
         return [s.name for s in self.skills]
 
     def skill(self, name: str) -> SkillSpec:
+        if self.prior is not None and name == self.prior.name:
+            # No reference: nothing to leave on, match or place again.
+            return SkillSpec(name, (self.prior.policy,))
         return self.skills[self.names.index(name)]
 
     @classmethod
@@ -99,7 +121,7 @@ class PolicySet:
         if not isinstance(d, dict):
             raise PolicySetError(f"{where}: expected a mapping")
         unknown = set(d) - {"name", "initial", "skills", "return_after_strike", "switch", "recover_after_fall",
-                            "approach"}
+                            "approach", "prior"}
         if unknown:
             raise PolicySetError(f"{where}: unknown keys {sorted(unknown)}")
         skills = []
@@ -138,8 +160,37 @@ class PolicySet:
             raise PolicySetError(f"{where}: recover_after_fall must be a number of seconds >= 0 (0: never), "
                                  f"got {d.get('recover_after_fall')!r}")
         approach = _approach(d.get("approach"), skills, where)
+        prior = _prior(d.get("prior"), names, where)
+        if prior is not None and approach is not None:
+            raise PolicySetError(f"{where}: strike goals anywhere go to the prior or are walked over to (approach), "
+                                 "not both: give `prior` or `approach`")
         return cls(str(d.get("name") or Path(source).stem), initial, tuple(skills),
-                   bool(d.get("return_after_strike", True)), switch, source, recover, approach)
+                   bool(d.get("return_after_strike", True)), switch, source, recover, approach, prior)
+
+
+def _prior(d, names: list, where: str) -> Optional[PriorConfig]:
+    """The `prior:` section: its skill name must not be a selectable skill's."""
+    if d is None:
+        return None
+    if not isinstance(d, dict):
+        raise PolicySetError(f"{where}: prior: expected a mapping")
+    unknown = set(d) - set(PriorConfig.__dataclass_fields__)
+    if unknown:
+        raise PolicySetError(f"{where}: prior: unknown keys {sorted(unknown)}")
+    name = str(d.get("name") or PriorConfig.name)
+    if name in names:
+        raise PolicySetError(f"{where}: prior: name {name!r} is a skill of the set already")
+    frames = d.get("frames", PriorConfig.frames)
+    frames = (frames,) if isinstance(frames, str) else tuple(str(f) for f in frames or ())
+    if not frames or set(frames) - set(PRIOR_FRAMES):
+        raise PolicySetError(f"{where}: prior: frames must name some of {list(PRIOR_FRAMES)}, got {list(frames)}")
+    distance = None
+    if d.get("max_distance") is not None:
+        distance = _number(d["max_distance"])
+        if not (math.isfinite(distance) and distance > 0):
+            raise PolicySetError(f"{where}: prior: max_distance must be a distance in m > 0, got "
+                                 f"{d['max_distance']!r}")
+    return PriorConfig(str(d.get("policy") or ""), name, frames, distance)
 
 
 def _approach(d, skills: list, where: str) -> Optional[ApproachConfig]:

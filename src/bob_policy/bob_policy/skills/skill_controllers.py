@@ -180,10 +180,13 @@ def build_controller(kind: str, source: str, model, layout, dt: float):
     return PolicySkill(source, model, layout, dt) if kind == "policy" else TrackingSkill(source, model, layout, dt)
 
 
-def load_skills(policy_set: PolicySet, dt: float, log: Callable[[str], None] = print):
+def load_skills(policy_set: PolicySet, dt: float, log: Callable[[str], None] = print, prior: str = ""):
     """Every skill's controller: its first candidate that loads. Returns (controllers,
     resolved, problems); a skill none of whose candidates loads is left out (problems
-    says why), and a PolicySetError is raised when no skill is left."""
+    says why), and a PolicySetError is raised when no skill is left. The set's prior
+    (`prior:`; `prior`, a shipped name or a checkpoint folder, in place of the set's)
+    has nothing to fall back on: a folder that is missing, not a walk-and-strike prior
+    or broken raises a StrikePriorError that says why."""
     from bob_description.model import load_bob
     model, layout, _ = load_bob()
     controllers, resolved, problems = {}, {}, []
@@ -203,4 +206,12 @@ def load_skills(policy_set: PolicySet, dt: float, log: Callable[[str], None] = p
         log(f"skill {spec.name}: {r.controller}" + (" (stand-in)" if r.stand_in else ""))
     if not controllers:
         raise PolicySetError(f"policy set {policy_set.name!r}: no skill could be loaded: {'; '.join(problems)}")
+    if policy_set.prior is not None:
+        from .strike_prior import load_strike_prior
+        name = policy_set.prior.name
+        controllers[name], resolved[name] = load_strike_prior(policy_set.prior, prior)
+        log(f"prior {name}: {controllers[name].name} ({resolved[name].source})")
+    elif prior:
+        raise PolicySetError(f"policy set {policy_set.name!r} has no prior (`prior:`); prior:={prior!r} is for a set "
+                             "with one, e.g. strike_anywhere")
     return controllers, resolved, problems

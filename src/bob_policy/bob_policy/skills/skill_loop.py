@@ -12,7 +12,7 @@ import numpy as np
 from bob_retarget.clip import load_clip
 from bob_retarget.library import resolve_clip
 from bob_sim.core.simulator import BobSimulator
-from bob_sim.core.tasks import EventType, GoalType
+from bob_sim.core.tasks import Event, EventType, GoalType, place_strike
 
 from .manager import SkillManager, SkillState
 from .policy_sets import PolicySet
@@ -22,9 +22,10 @@ FEET = ("right_foot", "left_foot")
 
 
 class SkillLoop:
-    def __init__(self, pset: PolicySet, control_dt: float = 1.0 / 30.0, log: Callable[[str], None] = lambda _: None):
+    def __init__(self, pset: PolicySet, control_dt: float = 1.0 / 30.0, log: Callable[[str], None] = lambda _: None,
+                 prior: str = ""):
         self.dt = control_dt
-        self.controllers, self.resolved, self.problems = load_skills(pset, control_dt, log=log)
+        self.controllers, self.resolved, self.problems = load_skills(pset, control_dt, log=log, prior=prior)
         self.clips: dict = {}
         first = self.resolved[pset.initial]
         self.sim = BobSimulator(root_mode="reference" if first.kind == "clip_tracking" else "free",
@@ -47,11 +48,17 @@ class SkillLoop:
         return SkillState(s.episode, s.step, s.time, s.root_pos, s.root_quat, s.root_lin_vel, s.root_ang_vel,
                           s.joint_pos, s.joint_vel, s.body_pos, s.body_contact[self.feet], s.goal_id)
 
-    def goal(self, limb: str, position, goal_id: str = "g1", min_speed: float = 0.0, timeout: float = 0.0):
-        """A strike goal, as /task_goal brings it to both nodes; the reason if refused."""
-        why = self.manager.set_goal(GoalType.STRIKE, position, 0.2, limb, min_speed, timeout, goal_id)
+    def goal(self, limb: str, position, goal_id: str = "g1", min_speed: float = 0.0, timeout: float = 0.0,
+             frame: str = "world"):
+        """A strike goal, as /task_goal brings it to both nodes; the reason if refused.
+        The simulator places it (a `bob` one from Bob's pelvis now) and says where (GOAL_SET)."""
+        why = self.manager.set_goal(GoalType.STRIKE, position, 0.2, limb, min_speed, timeout, goal_id, frame=frame)
         if self.manager.goal is not None and self.manager.goal.id == goal_id:
-            self.sim.set_goal(self.manager.goal)
+            s = self.sim.state()
+            placed = place_strike(self.manager.goal, s.root_pos, s.root_quat)
+            self.sim.set_goal(placed)
+            self.events.append((self.sim.time, Event(EventType.GOAL_SET, "strike", goal_id, tuple(placed.position))))
+            self.manager.place(goal_id, placed.position)
         return why
 
     def run(self, seconds: float, until: Optional[Callable[[], bool]] = None) -> bool:
@@ -77,6 +84,10 @@ class SkillLoop:
         self.log += r.log
         if r.reference is not None:
             self.references.append(r.reference)
+            if not r.reference.clip:        # a skill that follows no clip (the prior): root free, no ghost
+                self.sim.set_root_mode("free")
+                self.sim.set_reference(None)
+                return r
             held = self.sim.root_mode == "reference"
             self.sim.set_reference(self.clip(r.reference.clip), r.reference.placement)
             self.sim.set_root_mode("reference" if r.reference.hold_root else "free")

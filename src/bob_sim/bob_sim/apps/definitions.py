@@ -194,8 +194,8 @@ IMITATION = App(
 
 def _strike(args: dict[str, str]) -> list[NodeSpec]:
     # The initial skill's reference clip, resolved as the policy node will resolve it.
-    clip = ask_policy_package("strike", policy_set=args["policy_set"],
-                              initial_skill=args["initial_skill"])["reference_clip"]
+    clip = ask_policy_package("strike", policy_set=args["policy_set"], initial_skill=args["initial_skill"],
+                              prior=args["prior"])["reference_clip"]
     # A clip-tracking stand-in has no balance of its own: its root is carried while it
     # runs; a trained policy runs in full physics (the simulator's root_mode `skill`).
     root_mode = "skill" if args["root_mode"] == "auto" else args["root_mode"]
@@ -203,7 +203,8 @@ def _strike(args: dict[str, str]) -> list[NodeSpec]:
                                  **_scripted(args)})
     nodes.append(NodeSpec("bob_policy", "policy_node", "bob_policy",
                           {"controller": "skills", "policy_set": args["policy_set"],
-                           "initial_skill": args["initial_skill"], "world_config": args["world_config"],
+                           "initial_skill": args["initial_skill"], "prior": args["prior"],
+                           "world_config": args["world_config"],
                            "stats_file": args["stats"], "handover": root_mode == "skill"}))
     return nodes + _script_node(args)
 
@@ -228,6 +229,8 @@ STRIKE = App(
     arguments=COMMON + (
         AppArg("policy_set", "strike", "policy set: a name in bob_policy's config/policy_sets/ or a YAML path"),
         AppArg("initial_skill", "", "skill to start with (default: the policy set's `initial`)"),
+        AppArg("prior", "", "for a policy set with a prior (strike_anywhere): its walk-and-strike prior, a "
+                            "checkpoint folder or a shipped policy's name (default: the set's)"),
         AppArg("root_mode", "auto", "free (full physics), reference (root carried on the running skill's "
                                     "reference), or auto: carried while a clip-tracking stand-in runs, "
                                     "free physics while a trained policy does"),

@@ -190,6 +190,17 @@ def _stamp(msg) -> float:
     return msg.sec + msg.nanosec * 1e-9
 
 
+def drop_absent_ghost(latest: dict, transforms) -> None:
+    """Forget the ghost's frames (prefix `reference/`) in `latest` (child frame -> its
+    transform) when a /tf message of Bob's links comes without them: the simulator sends
+    both in one message a step, and none of the ghost's while the running skill follows
+    no clip (a prior policy), so its last pose is not drawn or measured against then."""
+    names = [tr.child_frame_id for tr in transforms]
+    if "pelvis" in names and not any(n.startswith(topics.REFERENCE_PREFIX) for n in names):
+        for key in [k for k in latest if k.startswith(topics.REFERENCE_PREFIX)]:
+            del latest[key]
+
+
 def update_markers(markers: dict, msg) -> None:
     """Apply a MarkerArray to the markers shown, keyed by (ns, id), as RViz does:
     ADD (and MODIFY) puts one, DELETE takes one away, DELETEALL every one."""
@@ -221,6 +232,7 @@ def bag_frames(bag: Path, fps: float = 30.0) -> tuple[str, list[tuple[float, dic
                 continue
             for tr in msg.transforms:
                 edges[tr.child_frame_id] = (tr.header.frame_id, _tf_matrix(tr))
+            drop_absent_ghost(edges, msg.transforms)
             t = _stamp(msg.transforms[0].header.stamp)
             if next_t is None or t >= next_t - 1e-9:
                 frames.append((t, _compose(edges), dict(markers)))

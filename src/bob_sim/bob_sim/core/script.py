@@ -30,7 +30,10 @@ A `reference` target takes effect shortly before the strike (`lead`): there a
 cycle ahead, it would stand where Bob's pelvis or torso passes first, which fails
 the goal (the strike rule's forbidden bodies). It is sent at once, stamped with
 that time (TaskGoal.header.stamp), and the simulator sets it then: in lock-step
-the run is the same however late the message arrives.
+the run is the same however late the message arrives. It goes out in world
+coordinates with `header.frame_id` `reference`, so a policy node with a prior policy
+(policy set strike_anywhere) leaves it to the running specialist; `world` and `bob`
+targets go out in world coordinates, frame `world`.
 
 A `navigate` goal (the navigate app) is a point on the ground: `position` [x, y]
 in its `frame`, `world` or `bob` (x forward, y left of Bob's pelvis heading, from

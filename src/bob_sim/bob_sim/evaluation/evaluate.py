@@ -5,7 +5,8 @@ of the distance between simulated and reference body positions, both globally
 and root-relative (each pose expressed in its own pelvis heading frame); read
 from /tf, where Bob's links and the reference ghost's (prefix `reference/`) are.
 In the strike app the ghost is the running skill's clip, placed where the skill
-started (/bob/reference), so this is the error against the selected clip.
+started (/bob/reference), so this is the error against the selected clip; a skill
+that follows no clip (a prior policy) has no ghost, and no error is measured while it runs.
 Events (falls, hits, rejections) come from /bob/events; the skill timeline and
 the strike attempts (bob_sim.evaluation.timeline) from them, /bob/reference and /task_goal.
 Where one network drove several skills (the styles app: every reference names the
@@ -30,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..bags.bag import bag_summary, read_bag
-from ..bags.bag_view import _compose, _stamp, _tf_matrix
+from ..bags.bag_view import _compose, _stamp, _tf_matrix, drop_absent_ghost
 from ..core.tasks import EventType, GoalType
 from ..nodes import topics
 from .timeline import (EventRecord, ReferenceRecord, RunClock, measure_selections, navigate_goals, navigate_summary,
@@ -123,6 +124,7 @@ def evaluate_bag(bag: Path) -> RunReport:
             continue
         for tr in msg.transforms:
             edges[tr.child_frame_id] = (tr.header.frame_id, _tf_matrix(tr))
+        drop_absent_ghost(edges, msg.transforms)        # no ghost this step: nothing to measure against
         poses = _compose(edges)
         ref = topics.REFERENCE_PREFIX
         if not all(b in poses and ref + b in poses for b in BODIES):

@@ -178,8 +178,8 @@ def skill_at(segments: list[Segment], t: float) -> Optional[Segment]:
 
 
 def strike_attempts(events: list[EventRecord], segments: list[Segment], goals: Optional[dict] = None) -> list[Attempt]:
-    """Every strike goal the simulator took and how it ended. `goals`: goal id -> (limb,
-    position) from /task_goal, where known."""
+    """Every strike goal the simulator took and how it ended, where it placed it (its
+    GOAL_SET). `goals`: goal id -> (limb, position) from /task_goal, where known (the limb)."""
     goals = goals or {}
     ordered = sorted(events, key=lambda e: e.time)
     attempts: list[Attempt] = []
@@ -196,8 +196,9 @@ def strike_attempts(events: list[EventRecord], segments: list[Segment], goals: O
                 close(current, "replaced", e.time)
             current = None
             if e.detail == "strike":
-                limb, pos = goals.get(e.goal_id, ("", e.position))
-                current = Attempt(e.goal_id, e.time, limb, tuple(float(v) for v in pos))
+                # Where the simulator placed it (a `bob` goal's message holds it in Bob's frame).
+                limb = goals.get(e.goal_id, ("", None))[0]
+                current = Attempt(e.goal_id, e.time, limb, tuple(float(v) for v in e.position))
                 attempts.append(current)
         elif current is not None and current.outcome == "open" and e.goal_id == current.id:
             if e.type == EventType.HIT:

@@ -40,6 +40,10 @@ there first), `missed` (a target replaced without a hit: timed out or failed, so
 `missed` includes `failed`), `target_open` (an episode that ended early, by a fall
 or a failure, on an open target: a miss too); the trainer's hit rate is
 hit / (hit + missed + target_open), as for the strike task.
+
+An evaluation puts worlds on fixed targets (`hold_targets`: kept until the world's
+next reset, never replaced, after a hit, a failure or the time limit alike;
+bob_policy.evaluation.strike_eval); training never calls it.
 """
 from __future__ import annotations
 
@@ -50,7 +54,7 @@ import numpy as np
 from ...core.config import from_mapping
 from ..approach import approach_reward
 from ..strike import StrikeRule
-from .navigate import goal_observation
+from .navigate import HELD, goal_observation
 from . import TaskReward, task
 
 
@@ -125,6 +129,7 @@ class WalkStrikePart:
         self.hit = np.zeros(n, dtype=bool)
         self.left = np.zeros(n, dtype=np.int64)          # steps until the target is replaced
         self.failed = np.zeros(n, dtype=bool)            # failed this step (replaced after it)
+        self.held = np.zeros(n, dtype=bool)              # held by an evaluation (`hold_targets`): never replaced
 
     def _root(self, env):
         a = env.layout.root_qpos
@@ -147,7 +152,29 @@ class WalkStrikePart:
         self.left[idx] = np.maximum(1, self._steps(d / c.time_limit_speed + c.time_limit_s))
 
     def reset(self, env, idx: np.ndarray, frames: np.ndarray) -> None:
+        self.held[idx] = False
         self._draw(env, idx)
+
+    def hold_targets(self, env, idx: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """Worlds `idx` get these targets (world x, y, z) and keep them until their next
+        reset: not replaced after a hit, a failure or the time limit (a fixed evaluation
+        set). Each one's time limit runs from now, the task's rule on its horizontal
+        distance from the pelvis now; returned in s (a whole number of control steps,
+        at least one). The events are reported as in training (`missed` at the time
+        limit for a target not hit by then; `failed`, and `missed` with it, at each touch
+        of a forbidden body first); its reward goes on paying 1 after a hit."""
+        c = self.cfg
+        idx = np.asarray(idx, dtype=np.int64)
+        targets = np.asarray(targets, dtype=float).reshape(len(idx), 3)
+        pos, _ = self._root(env)
+        d = np.linalg.norm(targets[:, :2] - pos[idx, :2], axis=1)
+        self.target[idx] = targets
+        self.drawn[idx] = d
+        self.hit[idx] = False
+        self.failed[idx] = False
+        self.held[idx] = True
+        self.left[idx] = np.maximum(1, self._steps(d / c.time_limit_speed + c.time_limit_s))
+        return self.left[idx] * self.dt
 
     def observe(self, env) -> np.ndarray:
         return strike_goal_observation(self.target, self.hit, *self._root(env))
@@ -162,8 +189,9 @@ class WalkStrikePart:
         new_hit = open_ & hit_first
         self.failed = open_ & touch_first
         self.hit |= new_hit
-        if new_hit.any():
-            self.left[new_hit] = self._steps(env.rng.uniform(*c.respawn_s, size=int(new_hit.sum())))
+        respawn = new_hit & ~self.held                   # a held target stays (its time limit runs on)
+        if respawn.any():
+            self.left[respawn] = self._steps(env.rng.uniform(*c.respawn_s, size=int(respawn.sum())))
         r = self.terms(self._root(env)[0], step.bob["com_vel"], step.bob["body_pos"][:, self.body_idx],
                        env.world.sensors[:, s.body_linvel][:, self.body_idx])
         reward = np.where(self.hit, 1.0, np.where(r["near"], c.far_weight + c.near_weight * r["r_near"],
@@ -192,13 +220,15 @@ class WalkStrikePart:
 
     def after_step(self, env, done: np.ndarray) -> dict:
         """Replace the targets whose life is over (hit and its U[respawn_s] s past, unhit
-        past the time limit, failed) and report the ones resolved without a hit."""
+        past the time limit, failed) and report the ones resolved without a hit; a held
+        target is reported alike but not replaced (its time limit reported once)."""
         self.left -= 1
         due = (self.left <= 0) | self.failed
         missed = due & ~self.hit
         cut = (env.steps >= env.max_episode_steps()) | env.reference.ended()   # time up: left unjudged
         open_ = done & ~cut & ~self.hit & ~missed
-        replace = np.flatnonzero(due & ~done)             # an ended episode's worlds draw at their reset
+        replace = np.flatnonzero(due & ~done & ~self.held)   # an ended episode's worlds draw at their reset
         if replace.size:
             self._draw(env, replace)
+        self.left[(self.left <= 0) & self.held] = HELD      # a held target's time limit: reported once
         return {"missed": missed, "target_open": open_}
