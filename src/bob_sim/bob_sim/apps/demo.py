@@ -27,7 +27,7 @@ from ..evaluation.evaluate import evaluate_bag, write_report
 from .runner import LaunchError, run_app
 
 # Per app: (default duration in simulated s, video frames/s, default script).
-DEFAULTS = {"strike": (30.0, 15.0, "strike_demo"), "playback": (6.0, 30.0, ""), "styles": (60.0, 15.0, "styles_demo"),
+DEFAULTS = {"strike": (58.0, 15.0, "strike_demo"), "playback": (6.0, 30.0, ""), "styles": (60.0, 15.0, "styles_demo"),
             "navigate": (90.0, 10.0, "navigate_demo")}
 STYLES_POLICY = "walk_styles"      # the shipped multi-skill policy the styles demo runs
 
@@ -38,14 +38,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--app", default="strike", choices=list(DEFAULTS))
     parser.add_argument("--out", type=Path, default=None, help="run folder (default: runs/demo-<time>)")
     parser.add_argument("--duration", type=float, default=None,
-                        help="simulated seconds (default: 30 for strike, 6 for playback, 60 for styles)")
+                        help="simulated seconds (default: 58 for strike, 6 for playback, 60 for styles)")
     parser.add_argument("--clip", default="walk", help="playback: the clip")
     parser.add_argument("--script", default=None,
                         help="strike, styles: the script (name or YAML path; default strike_demo, styles_demo)")
-    parser.add_argument("--policy-set", default="strike", help="strike: the policy set (name or YAML path)")
+    parser.add_argument("--policy-set", default="strike_approach", help="strike: the policy set (name or YAML path)")
     parser.add_argument("--policy", default=None, help=f"styles: the multi-skill policy (default: the shipped "
                                                        f"{STYLES_POLICY!r}) or a checkpoint folder; navigate: the "
-                                                       "navigate policy (default: the shipped one) or a folder")
+                                                       "navigate policy (default: the shipped one) or a folder; "
+                                                       "strike: the prior of a policy set with one "
+                                                       "(strike_anywhere: default the shipped strike_app)")
     parser.add_argument("--skill-set", default="walk_styles", help="styles: the app's skill set (name or YAML path)")
     parser.add_argument("--mode", default="lockstep", choices=["lockstep", "realtime"])
     parser.add_argument("--fps", type=float, default=None,
@@ -63,6 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.app == "strike":
         app_args = {"script": script, "policy_set": args.policy_set}
         what = f"script {script}, policy set {args.policy_set}"
+        if args.policy:      # the prior of a set with one (strike_anywhere)
+            app_args["prior"] = args.policy
+            what += f", prior {args.policy}"
     elif args.app == "styles":
         policy = args.policy or _shipped_styles_policy()
         if policy is None:
