@@ -33,8 +33,9 @@ class StrikePriorError(PriorError):
 
 
 # The shipped walk-and-strike priors the strike app takes by default, the better first
-# (none is shipped yet: until then a set with a prior needs prior:=FOLDER).
-SHIPPED = ("strike_app", "strike_amp")
+# (2026-12-18, both at 3.1 M samples, half trained: strike_amp hits 0.375 of 200 close
+# targets, strike_app 0.085; ./bob bench priors, docs/priors.md).
+SHIPPED = ("strike_amp", "strike_app")
 TRAIN_CONFIGS = "src/bob_policy/config/train/strike_app.yaml (or strike_amp.yaml)"
 GOAL_OBS = 5        # WalkStrikePart.obs_size: direction (2), distance (1), height (1), hit flag (1)
 WALK_STRIKE = PriorKind("walk_strike", GOAL_OBS, "walk-and-strike prior", SHIPPED, TRAIN_CONFIGS, StrikePriorError,
