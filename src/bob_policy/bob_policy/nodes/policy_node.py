@@ -167,7 +167,7 @@ class PolicyNode(Node):
         self.declare_parameter("controller", "clip_tracking")
         self.declare_parameter("clip", "walk")
         self.declare_parameter("policy", "walk")
-        self.declare_parameter("policy_set", "strike_approach")
+        self.declare_parameter("policy_set", "strike")
         self.declare_parameter("initial_skill", "")
         self.declare_parameter("world_config", "")
         self.declare_parameter("control_rate", 30.0)

@@ -227,7 +227,7 @@ STRIKE = App(
     description="Bob switches skills on /skill_select and strikes targets from /task_goal with a policy set "
                 "(trained policies, or clip-tracking stand-ins until they exist); optionally scripted.",
     arguments=COMMON + (
-        AppArg("policy_set", "strike_approach", "policy set: a name in bob_policy's config/policy_sets/ or a YAML path"),
+        AppArg("policy_set", "strike", "policy set: a name in bob_policy's config/policy_sets/ or a YAML path"),
         AppArg("initial_skill", "", "skill to start with (default: the policy set's `initial`)"),
         AppArg("prior", "", "for a policy set with a prior (strike_anywhere): its walk-and-strike prior, a "
                             "checkpoint folder or a shipped policy's name (default: the set's)"),

@@ -1,7 +1,7 @@
 # The strike demo (`./bob demo`): 58 simulated seconds of walking, kicking and punching
 # at targets, with skill switches by name, index and one-hot, and by strike goal; the
 # first and last targets lie 5 m off, in the `world` and `bob` frames: Bob walks over
-# (policy set strike_approach, the app's default) and punches.
+# (policy set strike_approach, the demo's: ./bob demo --policy-set) and punches.
 # Format: bob_sim.core.script. `reference`-frame targets sit where the running skill's reference
 # strikes next (sent once that skill runs), raised 0.2 m to the 1.3-1.4 m the trained kick
 # was trained on (the clip's foot passes at 1.14 m: a stand-in hits them too), in effect
