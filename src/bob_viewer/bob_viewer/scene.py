@@ -20,7 +20,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from bob_sim.bags.bag_view import _compose, _stamp, _tf_matrix, drop_absent_ghost, urdf_visuals
+from bob_sim.bags.bag_view import _compose, _stamp, _tf_matrix, urdf_visuals
 
 KINDS = ("sphere", "cylinder", "box")
 HIDDEN = np.array([0.0, 0.0, -100.0])      # where a link without a TF frame goes (out of sight)
@@ -125,7 +125,6 @@ class TfTree:
         """Take a TFMessage's transforms (rclpy or rosbags messages alike)."""
         for tr in transforms:
             self._latest[tr.child_frame_id] = tr
-        drop_absent_ghost(self._latest, transforms)
         if transforms:
             self.stamp = _stamp(transforms[0].header.stamp)
 
