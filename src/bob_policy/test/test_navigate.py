@@ -59,7 +59,12 @@ def test_the_node_sees_and_acts_as_the_training_env(navigate_policy):
         for _ in range(4):        # somewhere along an episode, Bob moving, turned, off the origin
             obs, _, _, _ = env.step(0.3 * rng.standard_normal((3, env.num_actions)), auto_reset=False)
         assert obs.shape[1] == node.size == policy.meta["observation"]["size"]
-        bob, goals = env.bob_state(), env.tasks[0].goal
+        bob = env.bob_state()
+        # World 0's goal 28 m off (the far set's, never drawn in training): it is seen at
+        # the cap, 15 m (the farthest goal training draws), by the env and the node alike.
+        env.tasks[0].hold_goals(np.array([0]), bob["root_pos"][:1, :2] + [[28.0 * math.cos(1.0), 28.0 * math.sin(1.0)]])
+        obs, goals = env.observe(), env.tasks[0].goal
+        assert node.cap == 15.0 and obs[0, -1] == pytest.approx(15.0) and obs[1:, -1].max() < 15.0
         assert np.abs(heading(bob["root_quat"])).max() > 0.2        # turned: the heading frame matters
         n_bodies = len(env.layout.body_names)
         actions = node.network.act(obs)

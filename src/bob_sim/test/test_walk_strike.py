@@ -116,6 +116,33 @@ def test_the_observation_is_the_target_as_a_navigate_goal_its_height_and_the_hit
     np.testing.assert_allclose(obs[:, :3], goal_observation(part.target, pos, quat), atol=1e-12)
 
 
+@pytest.mark.parametrize("settings, cap", [({}, 15.0), ({"seen_distance": 10.0}, 10.0),
+                                           ({"distance": [1.0, 8.0]}, 8.0)])
+def test_a_target_beyond_the_cap_is_seen_at_it_in_its_direction(settings, cap):
+    """The distance column saturates at seen_distance (by default the farthest target
+    drawn), so a far target (25-30 m, never drawn in training) reads as one at the cap."""
+    e, part = make(num_envs=3, seed=1, **settings)
+    try:
+        e.reset()
+        pos, quat = root(e)
+        yaw = heading(quat)
+        ahead = np.array([[5.0, 0.0, 0.0], [20.0, 0.0, 0.0], [0.0, -28.0, 0.0]])
+        part.target[:] = pos + rotate_yaw(yaw, ahead)
+        part.target[:, 2] = 1.3
+        obs = e.observe()[:, -5:]
+        np.testing.assert_allclose(obs[:, 2], np.minimum([5.0, 20.0, 28.0], cap), atol=1e-9)
+        np.testing.assert_allclose(obs[2, :2], [0.0, -1.0], atol=1e-9)      # the direction is kept
+    finally:
+        e.close()
+
+
+@pytest.mark.parametrize("kind", ["walk_strike", "navigate"])
+def test_a_seen_distance_that_is_not_a_distance_is_refused_by_name(kind):
+    from bob_sim.envs.tasks import parse_task
+    with pytest.raises(ValueError, match=rf"env.tasks\[0\].{kind}: seen_distance -1.0: expected a distance > 0"):
+        parse_task({"kind": kind, "seen_distance": -1.0}, "env.tasks[0]")
+
+
 def reward_now(env, part):
     """The task's reward for the worlds' current (constructed) states: the control
     step's physics steps all read as the state now."""

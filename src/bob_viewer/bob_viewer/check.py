@@ -58,7 +58,7 @@ def _expect(ok: bool, what: str) -> None:
 class GraphLog:
     """A node of the checker's own: /tf (raw, with its arrival time) and /robot_description."""
 
-    def __init__(self, keep: int = 3000):
+    def __init__(self, keep: int = 10000):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from std_msgs.msg import String
@@ -154,17 +154,32 @@ class App:
 
 def bob_is_drawn(browser: Browser, graph: GraphLog, config, keep: Optional[Path] = None) -> dict:
     """Freeze the view, screenshot it with and without Bob, and check that what differs
-    is where his links project. Returns the figures; raises CheckFailed."""
+    is where his links project. Returns the figures; raises CheckFailed.
+
+    A loaded machine's page (WebGL drawn in software, a few frames a second) can
+    still be drawing updates sent before the freeze landed: a picture that stays the
+    same for 0.3 s is not proof the view has settled. So the picture with Bob shown
+    again must be the first one; if the view moved in between (the whole floor
+    differs), the three pictures are taken again, up to `tries` times."""
     browser.set_checkbox("freeze", True)
-    shown = _still(browser)                             # the last frame sent before the freeze landed
-    before = browser.status()
-    browser.set_checkbox("Bob", False)
-    browser.set_checkbox("ghost", False)
-    hidden = _still(browser, unlike=shown)
-    after = browser.status()
-    browser.set_checkbox("Bob", True)
-    browser.set_checkbox("ghost", True)
-    _still(browser, unlike=hidden)
+    tries = 4
+    for attempt in range(tries):
+        shown = _still(browser)                         # the last frame sent before the freeze landed
+        before = browser.status()
+        poses = graph.poses_at(before["t"]) if before["t"] is not None else {}   # now: the app runs on
+        browser.set_checkbox("Bob", False)
+        browser.set_checkbox("ghost", False)
+        hidden = _still(browser, unlike=shown)
+        after = browser.status()
+        browser.set_checkbox("Bob", True)
+        browser.set_checkbox("ghost", True)
+        again = _still(browser, unlike=hidden)
+        moved = float(drawn_mask(again, shown).mean())
+        if moved < 1e-3:
+            break
+    else:
+        raise CheckFailed(f"the frozen view kept moving: {moved:.1%} of the page differed between two pictures "
+                          f"of the same frame, {tries} times")
     _expect(before["t"] is not None and before["t"] == after["t"], f"the view moved while frozen: {before} {after}")
     _expect(before["shift"] is not None, f"the status line does not say how the view follows Bob: {before}")
     mask = drawn_mask(shown, hidden)
@@ -172,7 +187,6 @@ def bob_is_drawn(browser: Browser, graph: GraphLog, config, keep: Optional[Path]
         import imageio.v3 as iio
         for name, image in (("shown", shown), ("hidden", hidden), ("drawn", mask.astype(np.uint8) * 255)):
             iio.imwrite(keep / f"bob_{name}.png", image)
-    poses = graph.poses_at(before["t"])
     _expect(graph.description is not None, "no /robot_description reached the checker")
     centres = np.concatenate([positions for positions, _ in place(robot_batches(graph.description), poses)])
     # The page's camera is its initial one (nobody orbited it); the world is shifted under it.
@@ -184,7 +198,7 @@ def bob_is_drawn(browser: Browser, graph: GraphLog, config, keep: Optional[Path]
     finite = pixels[np.isfinite(pixels).all(axis=1)]
     lo, hi = finite.min(axis=0) - 20, finite.max(axis=0) + 20
     inside = ((cols >= lo[0]) & (cols <= hi[0]) & (rows >= lo[1]) & (rows <= hi[1])).mean() if len(rows) else 0.0
-    result = {"t": before["t"], "visual_centres": len(pixels), "centres_on_drawn_pixels": float(on_bob.mean()),
+    result = {"t": before["t"], "tries": attempt + 1, "visual_centres": len(pixels), "centres_on_drawn_pixels": float(on_bob.mean()),
               "drawn_pixels": int(mask.sum()), "drawn_pixels_around_bob": float(inside),
               "bob_box_px": [float(v) for v in (*lo, *hi)]}
     _expect(result["centres_on_drawn_pixels"] >= 0.8,

@@ -112,6 +112,11 @@ def _stable_copy(folder: Path, into: Path, tries: int = 10) -> Path:
     raise BenchError(f"{folder}: kept changing while it was copied ({tries} tries)")
 
 
+# What a cached evaluation was judged by; a change to it evaluates every checkpoint
+# again. 2: the goal distance a policy sees is capped at its task's seen_distance.
+JUDGED_BY = 2
+
+
 class Evaluations:
     """Evaluations of checkpoints, cached as JSON beside each (or under `cache`)."""
 
@@ -134,7 +139,8 @@ class Evaluations:
             meta = read_meta(judged)
             key = {"set": {**asdict(goal_set), **{k: [float(v) for v in getattr(goal_set, k)]
                                                    for k in ("distance", "height") if hasattr(goal_set, k)}},
-                   "samples": meta.get("training", {}).get("samples"), "weights_sha256": _sha(judged / WEIGHTS)}
+                   "samples": meta.get("training", {}).get("samples"), "weights_sha256": _sha(judged / WEIGHTS),
+                   "judged_by": JUDGED_BY}
             path = self._cache_path(folder, goal_set)
             if path.exists():
                 try:

@@ -85,7 +85,8 @@ class NavigateController(PriorController):
         from bob_sim.envs.tasks.navigate import goal_observation
 
         goal = np.asarray(goal, dtype=float)[None, :2]
-        return np.concatenate([self.own(o), goal_observation(goal, o.root_pos[None], o.root_quat[None])], axis=1)[0]
+        return np.concatenate([self.own(o), goal_observation(goal, o.root_pos[None], o.root_quat[None], self.cap)],
+                              axis=1)[0]
 
     def act(self, o, goal) -> np.ndarray:
         return self.targets(self.network.act(self.observe(o, goal)[None])[0])

@@ -62,6 +62,7 @@ class PriorPolicy:
     clips: tuple                # ... and their clips
     action_scale: float
     prior: PriorKind = None     # what it was checked as
+    task: object = None         # its training task's settings, parsed (e.g. NavigateConfig)
 
     def start_clip(self, skill: str = "") -> str:
         """The clip Bob starts on (and is put back on after a fall): the dataset skill
@@ -73,11 +74,6 @@ class PriorPolicy:
             return self.clips[self.skills.index(skill)]
         return self.clips[self.skills.index("stand")] if "stand" in self.skills else self.clips[0]
 
-    @property
-    def task_settings(self) -> dict:
-        """Its training task's settings, as its config gives them (without `kind`)."""
-        task = self.meta["config"]["env"]["tasks"][0]
-        return {k: v for k, v in task.items() if k != "kind"}
 
 
 def resolve_prior(policy: str, kind: PriorKind) -> Path:
@@ -126,10 +122,11 @@ def check_prior(folder: Path, kind: PriorKind, warm_start: bool = False) -> Prio
     if env.get("action_mode") != "absolute":
         raise fail(f"{where}: its actions are {env.get('action_mode')!r}, a {what}'s are absolute "
                    "PD targets (env.action_mode: absolute)")
+    task = _parse_task(tasks[0], where, fail)
     if warm_start and meta.get("kind") == "prior_distill":
         skills, clips = _check_dataset(env["dataset_starts"], where, fail)
         return PriorPolicy(folder, meta, "prior_distill", env["dataset_starts"], skills, clips,
-                           _action_scale(env, meta, where, fail), kind)
+                           _action_scale(env, meta, where, fail), kind, task)
     adv = meta.get("adversarial") or {}
     adv_cfg = run.get("adversarial") or {}
     if adv.get("kind") not in ("amp", "app") or not adv_cfg:
@@ -141,7 +138,17 @@ def check_prior(folder: Path, kind: PriorKind, warm_start: bool = False) -> Prio
     _check_discriminator(folder, adv, adv_cfg, where, what, fail)
     skills, clips = _check_dataset(env["dataset_starts"], where, fail)
     return PriorPolicy(folder, meta, adv["kind"], env["dataset_starts"], skills, clips,
-                       _action_scale(env, meta, where, fail), kind)
+                       _action_scale(env, meta, where, fail), kind, task)
+
+
+def _parse_task(entry: dict, where: str, fail: type):
+    """The training task's settings as training read them (its part's parse)."""
+    from bob_sim.envs.tasks import parse_task
+
+    try:
+        return parse_task(entry, "config.env.tasks[0]")[1]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise fail(f"{where}: its task: {exc}") from None
 
 
 def _action_scale(env: dict, meta: dict, where: str, fail: type) -> float:
@@ -216,6 +223,7 @@ class PriorController:
         except CheckpointError as exc:
             raise kind.error(f"{kind.what} {policy.folder}: {exc}") from None
         self.scale = policy.action_scale
+        self.cap = policy.task.cap          # the goal distance it sees at most (the task's seen_distance)
         self.lo, self.hi = layout.joint_range.T
         self.name = f"{label}:{policy.meta.get('name', policy.folder.name)} ({policy.kind})"
 

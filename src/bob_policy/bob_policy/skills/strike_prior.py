@@ -46,7 +46,11 @@ WALK_STRIKE = PriorKind("walk_strike", GOAL_OBS, "walk-and-strike prior", SHIPPE
 class StrikePrior:
     """A checked walk-and-strike prior folder and its training task's settings."""
     policy: PriorPolicy
-    task: object                # bob_sim.envs.tasks.walk_strike.WalkStrikeConfig
+
+    @property
+    def task(self):
+        """bob_sim.envs.tasks.walk_strike.WalkStrikeConfig, as training read it."""
+        return self.policy.task
 
     @property
     def limb(self) -> str:
@@ -67,14 +71,7 @@ def resolve_strike_prior(policy: str = "") -> Path:
 def check_strike_prior(folder: Path) -> StrikePrior:
     """The priors' checks for the task walk_strike, and its task's settings as training
     read them; a StrikePriorError says what is wrong."""
-    from bob_sim.envs.tasks.walk_strike import WalkStrikeConfig
-
-    policy = check_prior(folder, WALK_STRIKE)
-    try:
-        task = WalkStrikeConfig.parse("walk_strike", policy.task_settings, "config.env.tasks[0]")
-    except (TypeError, ValueError) as exc:
-        raise StrikePriorError(f"{WALK_STRIKE.what} {policy.folder}: its task: {exc}") from None
-    return StrikePrior(policy, task)
+    return StrikePrior(check_prior(folder, WALK_STRIKE))
 
 
 class StrikePriorSkill(PriorController):
@@ -100,7 +97,7 @@ class StrikePriorSkill(PriorController):
 
         target = np.asarray(strike.target, dtype=float)[None, :3]
         goal = strike_goal_observation(target, np.array([bool(strike.hit)]), np.asarray(s.root_pos, float)[None],
-                                       np.asarray(s.root_quat, float)[None])
+                                       np.asarray(s.root_quat, float)[None], cap=self.cap)
         return np.concatenate([self.own(s), goal], axis=1)[0]
 
     def act(self, s, frame: int, placement, strike) -> np.ndarray:

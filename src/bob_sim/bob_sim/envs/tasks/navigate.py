@@ -3,7 +3,11 @@
 Each world has a goal point on the floor, drawn around Bob's pelvis (a distance in
 `distance`, any bearing) and replaced every U[`resample_s`] s, as DeepMimic's
 target task does. The policy sees the unit direction to the goal in its heading
-frame (2) and the distance (1). Reward, DeepMimic's:
+frame (2) and the distance (1), capped at `seen_distance` (by default the farthest
+a goal is drawn, 15 m): a goal beyond it looks like one at the cap in its
+direction. Without the cap a goal 25-30 m off (the far evaluation set, never drawn
+in training) is an input the policy never saw, and most of its falls on those
+goals came in the first 1-4 s, as it set off (docs/priors.md). Reward, DeepMimic's:
     0.6 exp(-0.5 d^2) + 0.4 r_vel,   r_vel = 1 within `radius`, else
     exp(-(4 / v*^2) max(v* - v_com . dir, 0)^2)
 with v* = `speed`: 1 m/s, DeepMimic's, near the walk clip's own 1.1-1.3 m/s, so a
@@ -18,6 +22,7 @@ reset, never resampled; bob_policy.evaluation.navigate_eval); training never cal
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -29,15 +34,29 @@ from . import TaskReward, task
 HELD = np.iinfo(np.int64).max       # steps until a held goal is replaced: never (`hold_goals`)
 
 
-def goal_observation(goal: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray) -> np.ndarray:
+def goal_observation(goal: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarray,
+                     cap: float = np.inf) -> np.ndarray:
     """(N, 3): the unit direction to each goal (N, >= 2, world) in the pelvis heading
-    frame, then the horizontal distance to it; what the policy sees of its goal, in
-    training and in the navigate app (bob_policy.skills.navigate)."""
+    frame, then the horizontal distance to it, at most `cap` (the task's
+    `seen_distance`); what the policy sees of its goal, in training and in the
+    navigate app (bob_policy.skills.navigate)."""
     delta = goal[:, :2] - root_pos[:, :2]
     dist = np.linalg.norm(delta, axis=1)
     local = rotate_yaw(-heading(root_quat), np.concatenate([delta, np.zeros((len(dist), 1))], axis=1))[:, :2]
     direction = local / np.maximum(dist, 1e-6)[:, None]
-    return np.concatenate([direction, dist[:, None]], axis=1)
+    return np.concatenate([direction, np.minimum(dist, cap)[:, None]], axis=1)
+
+
+def seen_distance(settings: dict) -> float:
+    """The distance cap of a navigate-style task's settings (a policy's config, a
+    mapping with `distance` and optionally `seen_distance`): `seen_distance`, or by
+    default the farthest a goal is drawn (`distance`'s upper end). For the apps'
+    controllers, which rebuild the observation from a policy's metadata."""
+    cap = settings.get("seen_distance")
+    cap = float(settings["distance"][1]) if cap is None else float(cap)
+    if not cap > 0:
+        raise ValueError(f"seen_distance {cap}: expected a distance > 0 (m)")
+    return cap
 
 
 @dataclass
@@ -48,6 +67,7 @@ class NavigateConfig:
     speed: float = 1.0                    # m/s: v*, the speed toward the goal that pays in full
     fail_distance: float = 20.0           # m from the goal: the episode fails
     weight: float = 0.5                   # the task's share of the reward
+    seen_distance: Optional[float] = None # m: the observed distance's cap (None: distance's upper end)
 
     @classmethod
     def parse(cls, kind: str, settings: dict, where: str) -> "NavigateConfig":
@@ -56,7 +76,20 @@ class NavigateConfig:
         if not 0 <= lo <= hi or not cfg.radius > 0 or not cfg.speed > 0:
             raise ValueError(f"{where}.{kind}: distance {list(cfg.distance)}, radius {cfg.radius}, "
                              f"speed {cfg.speed}: expected 0 <= a <= b, radius > 0, speed > 0")
+        check_cap(cfg, f"{where}.{kind}")
         return cfg
+
+    @property
+    def cap(self) -> float:
+        return seen_distance({"distance": self.distance, "seen_distance": self.seen_distance})
+
+
+def check_cap(cfg, where: str) -> None:
+    """A config's `seen_distance` is a distance > 0 (or None); a ValueError names `where`."""
+    try:
+        cfg.cap
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
 
 
 @task("navigate")
@@ -102,7 +135,7 @@ class NavigatePart:
         return delta, np.linalg.norm(delta, axis=1)
 
     def observe(self, env) -> np.ndarray:
-        return goal_observation(self.goal, *self._root(env))
+        return goal_observation(self.goal, *self._root(env), cap=self.cfg.cap)
 
     def reward(self, env, step) -> TaskReward:
         c = self.cfg

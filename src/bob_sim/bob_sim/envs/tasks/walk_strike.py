@@ -6,8 +6,10 @@ distance in `distance` (U[1, 15] m) and any bearing. The task needs nothing of a
 reference (it never reads `env.ref`), so it runs on an env with `dataset_starts`
 as on a clip's. The policy sees the target as the navigate task sees its goal (the
 unit direction in the pelvis heading frame, 2, and the horizontal distance, 1: the
-same columns, so a navigation policy warm-starts this task walking to the target),
-then its height above the pelvis (1) and whether it has been hit (1).
+same columns, so a navigation policy warm-starts this task walking to the target;
+its distance capped at `seen_distance`, by default `distance`'s upper end, as the
+navigate task caps it), then its height above the pelvis (1) and whether it has
+been hit (1).
 
 Hit rule, the strike task's (`envs.strike.StrikeRule`, judged at every physics
 step): the surface of a body in `bodies` (the right hand or forearm) reaches the
@@ -48,13 +50,14 @@ bob_policy.evaluation.strike_eval); training never calls it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
 from ...core.config import from_mapping
 from ..approach import approach_reward
 from ..strike import StrikeRule
-from .navigate import HELD, goal_observation
+from .navigate import HELD, check_cap, goal_observation, seen_distance
 from . import TaskReward, task
 
 
@@ -75,6 +78,11 @@ class WalkStrikeConfig:
     time_limit_speed: float = 0.7         # m/s: a target unhit after distance / this ...
     time_limit_s: float = 5.0             # ... + this many s is missed
     weight: float = 1.0                   # the task's share of the env's reward
+    seen_distance: Optional[float] = None # m: the observed distance's cap (None: distance's upper end)
+
+    @property
+    def cap(self) -> float:
+        return seen_distance({"distance": self.distance, "seen_distance": self.seen_distance})
 
     @classmethod
     def parse(cls, kind: str, settings: dict, where: str) -> "WalkStrikeConfig":
@@ -96,16 +104,18 @@ class WalkStrikeConfig:
         if cfg.limb not in cfg.bodies:
             raise ValueError(f"{where}: limb {cfg.limb!r} is not among bodies {list(cfg.bodies)}, the bodies "
                              "a hit counts with (e.g. [right_hand, right_forearm])")
+        check_cap(cfg, where)
         return cfg
 
 
 def strike_goal_observation(target: np.ndarray, hit: np.ndarray, root_pos: np.ndarray,
-                            root_quat: np.ndarray) -> np.ndarray:
+                            root_quat: np.ndarray, cap: float = np.inf) -> np.ndarray:
     """(N, 5): each target (N, 3, world) as a navigate goal (its unit direction in the
-    pelvis heading frame and its horizontal distance: `goal_observation`), its height
-    above the pelvis, and whether it has been hit. What a walk-and-strike policy sees,
-    in training and in the strike app."""
-    return np.concatenate([goal_observation(target, root_pos, root_quat), (target[:, 2] - root_pos[:, 2])[:, None],
+    pelvis heading frame and its horizontal distance, at most `cap`: `goal_observation`),
+    its height above the pelvis, and whether it has been hit. What a walk-and-strike
+    policy sees, in training and in the strike app."""
+    return np.concatenate([goal_observation(target, root_pos, root_quat, cap),
+                           (target[:, 2] - root_pos[:, 2])[:, None],
                            hit[:, None].astype(float)], axis=1)
 
 
@@ -177,7 +187,7 @@ class WalkStrikePart:
         return self.left[idx] * self.dt
 
     def observe(self, env) -> np.ndarray:
-        return strike_goal_observation(self.target, self.hit, *self._root(env))
+        return strike_goal_observation(self.target, self.hit, *self._root(env), cap=self.cfg.cap)
 
     def reward(self, env, step) -> TaskReward:
         c, s = self.cfg, env.world.sensor_layout
