@@ -478,6 +478,29 @@ def test_a_skill_without_an_expert_acts_on_its_own_and_is_left_out_of_the_regres
                 tmp_path / "none")
 
 
+def test_beta_anneals_over_beta_samples_then_holds_and_the_critic_warms_up_after_the_phase(tmp_path):
+    """DAgger proper: beta reaches its end value at beta_samples and stays there for the
+    rest of the phase (by default it anneals over the whole phase). The critic warm-up
+    is counted from where PPO takes over: its first update after the phase moves only
+    the critic."""
+    experts = {"walk": "walk", "zombie_walk": "walk", "stealthy_walk": "walk"}
+    trainer = Trainer(_styles_config(tmp_path, {"experts": experts, "samples": 4096, "beta_samples": 2048},
+                                     max_samples=8192), tmp_path / "run")
+    d = trainer.distiller
+    assert [d.beta(n) for n in (0, 1024, 2048, 3072)] == [1.0, 0.5, 0.0, 0.0]
+    d.cfg.beta_samples = None
+    assert d.beta(1024) == 0.75 and d.beta(2048) == 0.5
+    trainer.cfg.ppo.critic_warmup_samples = 4096
+    actor = [p.detach().clone() for p in trainer.model.actor.parameters()]
+    trainer.samples = 4096                                # the phase is over: PPO, critic only
+    trainer.train("test", close=False)
+    assert not any(r["distilling"] for r in trainer.history)
+    assert all(torch.equal(a, p) for a, p in zip(actor, trainer.model.actor.parameters()))
+    trainer.env.close()
+    with pytest.raises(ValueError, match="beta_samples: 8192.0; expected 0 < it <= samples"):
+        _styles_config(tmp_path, {"experts": experts, "samples": 4096, "beta_samples": 8192.0})
+
+
 def test_a_set_override_is_read_as_the_settings_type_optional_ones_too(tmp_path):
     """PyYAML reads `1e-4` as a string; a float setting whose default is None (the
     critic's own rate) must be coerced like the others, or Adam fails mid-run."""

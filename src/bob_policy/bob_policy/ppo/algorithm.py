@@ -46,6 +46,8 @@ class PPOConfig:
     # a policy distilled without a critic (the priors' warm start) would otherwise be
     # pushed around by the advantages of a value function that knows nothing yet. The
     # actor, its noise and the KL schedule stand still meanwhile (the discriminator trains).
+    # Counted from where PPO takes over: after a distillation phase (run.distill), whose
+    # critic learned the returns of what the experts and the student did together.
     critic_warmup_samples: float = 0.0
 
     @classmethod

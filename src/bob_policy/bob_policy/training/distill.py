@@ -45,7 +45,8 @@ from ..ppo.clock import PhaseClock
 class DistillConfig:
     experts: dict = field(default_factory=dict)   # skill name -> policy (a shipped name or a folder), or null
     samples: float = 4e6                          # the distillation phase; PPO fine-tunes after it
-    beta: tuple = (1.0, 0.0)                      # P(execute the expert's action), annealed over the phase
+    beta: tuple = (1.0, 0.0)                      # P(execute the expert's action), annealed over ...
+    beta_samples: Optional[float] = None        # ... this many samples, then held (None: the whole phase)
     learning_rate: float = 3e-4
     bc_weight: float = 1.0                        # the action regression against the value loss
 
@@ -57,6 +58,9 @@ class DistillConfig:
                              "e.g. {walk: walk}")
         if not (len(cfg.beta) == 2 and all(0.0 <= float(b) <= 1.0 for b in cfg.beta)):
             raise ValueError(f"run.distill.beta: {list(cfg.beta)}; expected [start, end] in 0..1")
+        if cfg.beta_samples is not None and not 0 < float(cfg.beta_samples) <= float(cfg.samples):
+            raise ValueError(f"run.distill.beta_samples: {cfg.beta_samples}; expected 0 < it <= samples "
+                             f"({cfg.samples:g}), or null for the whole phase")
         return cfg
 
 
@@ -99,8 +103,14 @@ class Distiller:
         return samples < self.cfg.samples
 
     def beta(self, samples: int) -> float:
+        """P(a world executes its expert's action) at `samples`: annealed linearly from
+        beta[0] to beta[1] over `beta_samples`, then held. With beta 0 for the rest of
+        the phase the student acts everywhere and the experts only label its states:
+        DAgger proper, so PPO inherits a student that has learned to recover from its
+        own mistakes, not one that only ever followed the experts."""
         a, b = (float(v) for v in self.cfg.beta)
-        return a + (b - a) * min(1.0, samples / max(self.cfg.samples, 1.0))
+        span = float(self.cfg.samples if self.cfg.beta_samples is None else self.cfg.beta_samples)
+        return a + (b - a) * min(1.0, samples / max(span, 1.0))
 
     @torch.no_grad()
     def label(self, obs: torch.Tensor, skill: Optional[np.ndarray] = None) -> torch.Tensor:

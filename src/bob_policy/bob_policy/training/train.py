@@ -288,8 +288,9 @@ class Trainer:
                                               cfg.ppo.num_minibatches, cfg.ppo.value_coef, clock)
             else:
                 self.ppo.apply_learning_rates()     # the KL-adapted rate (a distillation phase set its own)
+                ppo_from = self.distiller.cfg.samples if self.distiller is not None else 0.0
                 stats = self.ppo.update(self.storage, clock,
-                                        critic_only=self.samples < cfg.ppo.critic_warmup_samples)
+                                        critic_only=self.samples < ppo_from + cfg.ppo.critic_warmup_samples)
             if self.style is not None:
                 with clock("discriminator"):
                     stats.update(self.style.update())

@@ -26,13 +26,20 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
   backward_precision: auto  # bfloat16 backward where the CPU has it (networks._LowPrecisionGrad)
+  critic_warmup_samples: 2.0e5  # after the distillation: the critic alone first, on PPO's own returns
+  critic_learning_rate: 1.0e-4  # its own rate, not the KL schedule's (as the priors')
 run:
   max_samples: 40.0e6      # the issue's budget (the original: 207 M)
   max_wall_s: 86400        # counted over resumes
   seed: 1
   checkpoint_every: 10
   # Distilled first (DAgger, bob_policy.training.distill) from the three specialists, each
-  # labelling its own style's worlds; PPO takes over after run.distill.samples.
+  # labelling its own style's worlds; PPO takes over after run.distill.samples. Beta (the
+  # share of worlds where the expert acts) reaches 0 at 1.5 M samples; after that the
+  # student acts everywhere and the experts only label its states (DAgger proper). With
+  # beta annealed over the whole of a 3 M phase the student still tracked 5.7 cm when PPO
+  # took over, and lost it (docs/experiments/2026-12-18-priors-warm-start.md).
   distill:
     experts: {walk: walk, zombie_walk: zombie_walk, stealthy_walk: stealthy_walk}
-    samples: 3.0e6
+    samples: 5.0e6
+    beta_samples: 1.5e6
