@@ -7,14 +7,12 @@ The policy is a navigate_amp checkpoint written by the trainer with no training 
 weights are random: these tests are about the plumbing, not about walking)."""
 import json
 import math
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from bob_policy.checkpoints.checkpoint import read_meta, write_meta
 from bob_policy.skills.navigate import (SHIPPED, FallRecovery, GoalInView, NavigateController, NavigateError,
                                  check_navigate_policy, resolve_navigate)
 from bob_sim.envs.imitation import ImitationConfig, ImitationEnv
@@ -30,16 +28,6 @@ def navigate_policy(tmp_path_factory):
     assert train([str(ROOT / "src/bob_policy/config/train/navigate_amp.yaml"), "--max-samples", "0",
                   "--num-envs", "1", "--out", str(out)]) in (0, None)
     return out / "latest"
-
-
-def _copy(folder: Path, tmp_path: Path, edit=None) -> Path:
-    out = tmp_path / "copy"
-    shutil.copytree(folder, out)
-    if edit is not None:
-        meta = read_meta(out)
-        edit(meta)
-        write_meta(out, meta)
-    return out
 
 
 def test_the_node_sees_and_acts_as_the_training_env(navigate_policy):
@@ -111,7 +99,8 @@ def _corrupt(path: Path) -> None:
     ("metadata corrupt", "corrupt metadata"),
     ("weights corrupt", "corrupt weights"),
 ])
-def test_an_incomplete_or_corrupt_policy_is_refused_at_load_with_the_reason(navigate_policy, tmp_path, case, reason):
+def test_an_incomplete_or_corrupt_policy_is_refused_at_load_with_the_reason(navigate_policy, policy_copy, tmp_path, case,
+                                                                           reason):
     def dataset(path):
         def edit(meta):
             meta["config"]["env"]["dataset_starts"] = meta["adversarial"]["dataset"] = str(path)
@@ -119,41 +108,40 @@ def test_an_incomplete_or_corrupt_policy_is_refused_at_load_with_the_reason(navi
 
     folder = navigate_policy
     if case == "discriminator missing":
-        folder = _copy(navigate_policy, tmp_path)
+        folder = policy_copy(navigate_policy)
         (folder / "discriminator.safetensors").unlink()
     elif case == "discriminator corrupt":
-        folder = _copy(navigate_policy, tmp_path)
+        folder = policy_copy(navigate_policy)
         _corrupt(folder / "discriminator.safetensors")
     elif case == "discriminator of another network":
-        folder = _copy(navigate_policy, tmp_path,
-                       lambda m: m["config"]["run"]["adversarial"]["discriminator"].update(hidden=[64, 32]))
+        folder = policy_copy(navigate_policy, lambda m: m["config"]["run"]["adversarial"]["discriminator"].update(hidden=[64, 32]))
     elif case == "dataset missing":
-        folder = _copy(navigate_policy, tmp_path, dataset("no_such_set"))
+        folder = policy_copy(navigate_policy, dataset("no_such_set"))
     elif case == "dataset clip corrupt":
         bad = tmp_path / "bad.clip.npz"
         _corrupt(bad)
         skills = tmp_path / "set.yaml"
         skills.write_text(yaml.safe_dump({"name": "broken", "skills": [{"name": "walk", "clip": "deepmimic/walk"},
                                                                        {"name": "stand", "clip": str(bad)}]}))
-        folder = _copy(navigate_policy, tmp_path, dataset(skills))
+        folder = policy_copy(navigate_policy, dataset(skills))
     elif case == "not a navigate policy":
         folder = ROOT / "src/bob_policy/policies/walk"
     elif case == "residual actions":
-        folder = _copy(navigate_policy, tmp_path, lambda m: m["config"]["env"].update(action_mode="residual"))
+        folder = policy_copy(navigate_policy, lambda m: m["config"]["env"].update(action_mode="residual"))
     elif case == "no adversarial prior":
-        folder = _copy(navigate_policy, tmp_path, lambda m: m.pop("adversarial"))
+        folder = policy_copy(navigate_policy, lambda m: m.pop("adversarial"))
     elif case == "metadata corrupt":
-        folder = _copy(navigate_policy, tmp_path)
+        folder = policy_copy(navigate_policy)
         (folder / "policy.json").write_text("{not json")
     elif case == "weights corrupt":
-        folder = _copy(navigate_policy, tmp_path)
+        folder = policy_copy(navigate_policy)
         _corrupt(folder / "policy.safetensors")
     with pytest.raises(NavigateError) as err:
         NavigateController(check_navigate_policy(folder))
     assert reason in str(err.value) and str(folder) in str(err.value)
 
 
-def test_the_app_refuses_a_policy_before_any_node_starts_and_says_how_to_pass_one(navigate_policy, tmp_path):
+def test_the_app_refuses_a_policy_before_any_node_starts_and_says_how_to_pass_one(navigate_policy, policy_copy, tmp_path):
     from bob_sim.apps.definitions import APPS
     app = APPS["navigate"]
     nodes = {n.name: n for n in app.nodes({"policy": str(navigate_policy), "record": str(tmp_path / "bag")})}
@@ -162,7 +150,7 @@ def test_the_app_refuses_a_policy_before_any_node_starts_and_says_how_to_pass_on
     assert nodes["bob_sim"].parameters["reference_clip"] == "bvh/fair_stand_wave_idle"
     with pytest.raises(ValueError, match="not a navigate policy"):
         app.nodes({"policy": "walk"})
-    broken = _copy(navigate_policy, tmp_path)
+    broken = policy_copy(navigate_policy)
     (broken / "discriminator.safetensors").unlink()
     with pytest.raises(ValueError, match="discriminator file discriminator.safetensors is missing"):
         app.nodes({"policy": str(broken)})

@@ -8,7 +8,6 @@ refused at start-up with the reason.
 
 The prior is a strike_amp checkpoint trained for two tiny iterations (its weights are
 all but random: these tests are about the plumbing, not about striking)."""
-import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
-from bob_policy.checkpoints.checkpoint import read_meta, write_meta
+from bob_policy.checkpoints.checkpoint import read_meta
 from bob_policy.skills.manager import SkillState, StrikeInput
 from bob_policy.skills.policy_sets import PolicySet, PolicySetError, load_policy_set
 from bob_policy.skills.skill_controllers import load_skills
@@ -253,16 +252,6 @@ def test_once_the_goal_ends_bob_goes_back_to_the_walk_matched_and_placed_on_him(
 
 
 # -- folders refused at start-up -------------------------------------------------------------------
-def _copy(folder: Path, tmp_path: Path, edit=None) -> Path:
-    out = tmp_path / "copy"
-    shutil.copytree(folder, out)
-    if edit is not None:
-        meta = read_meta(out)
-        edit(meta)
-        write_meta(out, meta)
-    return out
-
-
 @pytest.mark.parametrize("case, reason", [
     ("missing", "no walk-and-strike prior"),
     ("a navigate prior", "not a walk-and-strike prior (its training env has dataset_starts 'navigate', tasks "
@@ -273,33 +262,33 @@ def _copy(folder: Path, tmp_path: Path, edit=None) -> Path:
     ("weights corrupt", "corrupt weights"),
     ("task corrupt", "its task: config.env.tasks[0].walk_strike: limb 'head' is not among bodies"),
 ])
-def test_a_folder_that_is_not_a_complete_walk_and_strike_prior_is_refused_with_the_reason(prior, tmp_path, case,
-                                                                                          reason):
+def test_a_folder_that_is_not_a_complete_walk_and_strike_prior_is_refused_with_the_reason(prior, policy_copy, tmp_path,
+                                                                                          case, reason):
     folder = {"missing": tmp_path / "nowhere", "a navigate prior": ROOT / "src/bob_policy/policies/navigate_amp",
               "a specialist": ROOT / "src/bob_policy/policies/walk"}.get(case)
     if case == "discriminator missing":
-        folder = _copy(prior, tmp_path)
+        folder = policy_copy(prior)
         (folder / "discriminator.safetensors").unlink()
     elif case == "metadata corrupt":
-        folder = _copy(prior, tmp_path)
+        folder = policy_copy(prior)
         (folder / "policy.json").write_text("{not json")
     elif case == "weights corrupt":
-        folder = _copy(prior, tmp_path)
+        folder = policy_copy(prior)
         (folder / "policy.safetensors").write_bytes(b"\x00not safetensors" * 8)
     elif case == "task corrupt":
-        folder = _copy(prior, tmp_path, lambda meta: meta["config"]["env"]["tasks"][0].update(limb="head"))
+        folder = policy_copy(prior, lambda meta: meta["config"]["env"]["tasks"][0].update(limb="head"))
     with pytest.raises(StrikePriorError) as err:
         load_skills(load_policy_set("strike_anywhere"), DT, log=lambda _: None, prior=str(folder))
     assert reason in str(err.value) and str(folder) in str(err.value)
 
 
-def test_the_app_refuses_a_bad_prior_before_any_node_starts(prior, tmp_path):
+def test_the_app_refuses_a_bad_prior_before_any_node_starts(prior, policy_copy, tmp_path):
     from bob_sim.apps.definitions import APPS
     app = APPS["strike"]
     nodes = {n.name: n for n in app.nodes({"policy_set": "strike_anywhere", "prior": str(prior)})}
     assert nodes["bob_policy"].parameters["prior"] == str(prior)
     assert nodes["bob_sim"].parameters["reference_clip"] == "deepmimic/walk"
-    broken = _copy(prior, tmp_path)
+    broken = policy_copy(prior)
     (broken / "discriminator.safetensors").unlink()
     with pytest.raises(ValueError, match="discriminator file discriminator.safetensors is missing"):
         app.nodes({"policy_set": "strike_anywhere", "prior": str(broken)})

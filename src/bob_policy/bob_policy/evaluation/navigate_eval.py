@@ -359,20 +359,28 @@ def save_figure(fig, path: Path) -> Path:
     return Path(path)
 
 
-def main(argv: Optional[list[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog="bob eval-navigate", description=__doc__,
+def set_parser(verb: str, doc: str, policy: str, items: str, sets: dict) -> argparse.ArgumentParser:
+    """The arguments a fixed-set evaluation of a prior takes (`./bob eval-navigate`,
+    `./bob eval-strike`): the policy, the set (`sets`: name -> distances) or its
+    distances, how many `items` (goals, targets), the set's seed, worlds, threads, out."""
+    parser = argparse.ArgumentParser(prog=f"bob {verb}", description=doc,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("policy", help="a navigate checkpoint folder or a shipped policy's name")
-    parser.add_argument("--set", choices=sorted(SETS), default="close", help="close (2-15 m) or far (25-30 m) goals")
+    parser.add_argument("policy", help=f"{policy}'s checkpoint folder or a shipped policy's name")
+    parser.add_argument("--set", choices=sorted(sets), default="close",
+                        help=" or ".join(f"{k} ({a:g}-{b:g} m)" for k, (a, b) in sorted(sets.items())) + f" {items}")
     parser.add_argument("--distance", type=float, nargs=2, default=None, metavar=("A", "B"),
-                        help="goal distances U[A, B] m instead of the set's")
-    parser.add_argument("--goals", type=int, default=200)
+                        help=f"{items[:-1]} distances U[A, B] m instead of the set's")
+    parser.add_argument(f"--{items}", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0, help="the evaluation set's seed")
     parser.add_argument("--worlds", type=int, default=200, help="Bobs stepped together")
     parser.add_argument("--threads", type=int, default=0, help="physics and torch threads (0: the machine's)")
     parser.add_argument("-o", "--out", type=Path, default=None,
-                        help="folder (default: runs/eval_navigate/<policy>/<set>)")
-    args = parser.parse_args(argv)
+                        help=f"folder (default: runs/{verb.replace('-', '_')}/<policy>/<set>)")
+    return parser
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    args = set_parser("eval-navigate", __doc__, "a navigate policy", "goals", SETS).parse_args(argv)
     from ..checkpoints.library import resolve_policy
     try:
         folder = resolve_policy(args.policy)

@@ -34,7 +34,6 @@ distance and bearing; hit and fall rate against distance). Progress on stderr.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -45,7 +44,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..checkpoints.checkpoint import CheckpointError
-from .navigate_eval import LONG, quantiles, run_name, save_figure, wilson, write_report
+from .navigate_eval import LONG, quantiles, run_name, save_figure, set_parser, wilson, write_report
 
 SETS = {"close": (1.0, 15.0), "far": (25.0, 30.0)}     # m: issue 19's targets (training's are within 15 m)
 HEIGHT = (1.2, 1.4)                                    # m above the floor
@@ -346,20 +345,8 @@ def plot(result: dict, path: Path) -> Path:
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog="bob eval-strike", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("policy", help="a walk-and-strike prior's checkpoint folder or a shipped policy's name")
-    parser.add_argument("--set", choices=sorted(SETS), default="close",
-                        help="close (1-15 m) or far (25-30 m) targets")
-    parser.add_argument("--distance", type=float, nargs=2, default=None, metavar=("A", "B"),
-                        help="target distances U[A, B] m instead of the set's")
-    parser.add_argument("--targets", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=0, help="the evaluation set's seed")
-    parser.add_argument("--worlds", type=int, default=200, help="Bobs stepped together")
-    parser.add_argument("--threads", type=int, default=0, help="physics and torch threads (0: the machine's)")
+    parser = set_parser("eval-strike", __doc__, "a walk-and-strike prior", "targets", SETS)
     parser.add_argument("--after", type=float, default=1.0, help="s after a hit in which a fall is counted")
-    parser.add_argument("-o", "--out", type=Path, default=None,
-                        help="folder (default: runs/eval_strike/<policy>/<set>)")
     args = parser.parse_args(argv)
     from ..checkpoints.library import resolve_policy
     try:
