@@ -30,6 +30,8 @@ ppo:
   critic_hidden: [512, 256]
   init_std: 0.4             # in action units: 0.08 rad of exploration noise per step
   backward_precision: auto
+  critic_warmup_samples: 2.0e5  # after the distillation: the critic alone first (as walk_styles)
+  critic_learning_rate: 1.0e-4
 run:
   max_samples: 80.0e6       # the issue's budget
   max_wall_s: 172800        # counted over resumes
@@ -38,3 +40,4 @@ run:
   distill:
     experts: {stand: null, backflip: backflip, sideflip: sideflip, jump: null}
     samples: 4.0e6
+    beta_samples: 1.5e6     # beta at 0 after it: the student flips, the experts label (as walk_styles)
