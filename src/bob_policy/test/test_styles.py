@@ -6,6 +6,7 @@ refused, recognition of the clip nearest Bob's motion, and `./bob eval-styles`.
 The policy is made here, warm-started from the shipped walk specialist with no training
 (`./bob train ... --init walk --max-samples 0`): it walks as the walk does and falls
 in the other styles, whatever multi-skill policy ships later."""
+import json
 import math
 
 import numpy as np
@@ -217,6 +218,7 @@ def test_eval_styles_measures_skills_switches_and_recognition_deterministically(
     b = evaluate_styles(styles_policy, cfg, log=lambda _: None)
     a.pop("wall_s"), b.pop("wall_s")
     assert a == b                                           # deterministic
+    json.dumps(a)                                           # plain JSON: what eval-styles writes
     walk, zombie = a["per_skill"]["walk"], a["per_skill"]["zombie_walk"]
     # Warm-started from the walk specialist and not trained: it walks as the specialist does
     # (the same measure as its own ./bob eval) and falls in the other styles.

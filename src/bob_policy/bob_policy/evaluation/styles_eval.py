@@ -208,10 +208,10 @@ def _completed(m: dict, ended: bool, loop: bool, cycle_s: float) -> Optional[boo
     """Whether a selection played its skill through without a fall: a one-shot clip to its
     last frame; a looping one (the flips are) for a whole cycle from where it started.
     None where that cannot be told (a loop held less than a cycle, no fall in it)."""
-    if not loop:
-        return ended and not m["fell"]
+    if not loop:                     # (Python bools: the JSON report cannot write numpy's)
+        return bool(ended and not m["fell"])
     if m["fell"]:
-        return m["fell_after_s"] >= cycle_s - 1e-9
+        return bool(m["fell_after_s"] >= cycle_s - 1e-9)
     return True if m["held_s"] >= cycle_s - 1e-9 else None
 
 
