@@ -1,17 +1,20 @@
 # One policy for the three walk styles (issue: multi-skill policy), the style chosen by
 # a one-hot input in the skill set's order (bob_sim/config/skill_sets/walk_styles.yaml).
-# The selection changes every U[5, 10] s within an episode (the original: a 7.5 s mean);
-# the new clip starts on the frame nearest Bob's pose, placed on him.
+# The selection changes every U[2, 5] s within an episode (the original: a 7.5 s mean);
+# the new clip starts on the frame nearest Bob's pose, placed on him. At U[5, 10] s, with
+# episodes of 0.5 s growing to 20 s over 5 M samples, the distillation saw few changes:
+# its student at 2.1 M samples tracked each style within 4-7 cm and fell after 67 % of
+# the changes eval-styles makes (held U[2, 4] s). Episodes start at 10 s for the same reason.
 #   ./bob train src/bob_policy/config/train/walk_styles.yaml
 name: walk_styles
 env:
   selector:
     skill_set: walk_styles
-    hold_s: [5.0, 10.0]
+    hold_s: [2.0, 5.0]
   fall_bodies: all_but_feet  # DESIGN.md's fall, as the zombie and stealthy specialists
   num_envs: 128
   action_scale: 0.2         # rad per unit action, around the reference pose
-  episode_start_s: 0.5
+  episode_start_s: 10.0
   episode_end_s: 20.0
   episode_anneal_samples: 5.0e6
 ppo:
