@@ -269,3 +269,16 @@ def test_an_episode_ended_by_a_fall_on_an_open_target_counts_it_as_open():
         assert not info["target_open"][1] and not info["missed"].any()
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("ends", [False, True])
+def test_a_failed_target_ends_the_episode_only_when_set_and_never_a_held_one(ends):
+    e, part = make(num_envs=4, seed=2, fail_ends_episode=ends)
+    try:
+        e.reset()
+        part.hit[:] = False
+        part.failed[:] = [True, True, False, False]
+        part.held[:] = [False, True, False, True]
+        assert part.failure(e).tolist() == ([True, False, False, False] if ends else [False] * 4)
+    finally:
+        e.close()

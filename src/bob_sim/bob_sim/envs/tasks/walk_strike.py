@@ -34,8 +34,9 @@ A target's life: hit, it pays 1 for U[`respawn_s`] s more (the hit flag on), the
 new one is drawn (at once with respawn_s [0, 0]); not hit within its time limit,
 distance / `time_limit_speed` + `time_limit_s` (d / 0.7 m/s + 5 s, from when it was
 drawn), it is replaced as a miss; failed, it is replaced at once. A failed target
-does not end the episode (Bob is not hurt; the lost reward is the cost); a fall
-ends it, as always.
+does not end the episode (Bob is not hurt; the lost reward is the cost) unless
+`fail_ends_episode` is set (then it ends it as a fall would); a fall ends it, as
+always.
 
 Events, per world and step: `hit` (a target hit), `failed` (a forbidden body got
 there first), `missed` (a target replaced without a hit: timed out or failed, so
@@ -79,6 +80,7 @@ class WalkStrikeConfig:
     time_limit_s: float = 5.0             # ... + this many s is missed
     weight: float = 1.0                   # the task's share of the env's reward
     seen_distance: Optional[float] = None # m: the observed distance's cap (None: distance's upper end)
+    fail_ends_episode: bool = False       # a failed target ends the episode, as a fall does (training only)
 
     @property
     def cap(self) -> float:
@@ -226,7 +228,15 @@ class WalkStrikePart:
         return {"near": dist < c.near_distance, "distance": dist, "r_far": r_far, "r_near": r_near}
 
     def failure(self, env) -> np.ndarray:
-        return np.zeros(env.num_envs, dtype=bool)
+        """With `fail_ends_episode`, the worlds whose target failed this step (a forbidden
+        body got there first), except held ones (an evaluation judges a failure itself).
+        A failure then costs what the rest of the episode would have paid, not just the
+        step: without it the AMP prior, from 3 M samples on, learned to walk into its
+        targets and collect the approach reward (105 of 200 close targets failed at
+        3.96 M, against 30 at 3.06 M; docs/priors.md)."""
+        if not self.cfg.fail_ends_episode:
+            return np.zeros(env.num_envs, dtype=bool)
+        return self.failed & ~self.held
 
     def after_step(self, env, done: np.ndarray) -> dict:
         """Replace the targets whose life is over (hit and its U[respawn_s] s past, unhit
