@@ -11,6 +11,7 @@ env:
   selector:
     skill_set: walk_styles
     hold_s: [2.0, 5.0]
+    focus: {window_s: 2.0}  # the changes followed by a fall drawn more often (bob_sim/envs/switch_focus.py)
   fall_bodies: all_but_feet  # DESIGN.md's fall, as the zombie and stealthy specialists
   num_envs: 128
   action_scale: 0.2         # rad per unit action, around the reference pose

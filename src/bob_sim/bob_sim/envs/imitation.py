@@ -249,7 +249,7 @@ class ImitationEnv:
             info["state"] = {k: np.array(v) for k, v in step.bob.items() if k != "local"}
         if isinstance(self.reference, MultiClipReference):
             info["skill"] = self.reference.skill.copy()     # the skill this step imitated
-            changed = self.reference.after_step(self.rng, step.bob)
+            changed = self.reference.after_step(self.rng, step.bob, fell, done)
             info["selection_changed"] = np.isin(np.arange(self.num_envs), changed) & ~done
         if nan.any():
             self.nan_resets += int(nan.sum())

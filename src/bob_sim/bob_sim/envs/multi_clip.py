@@ -35,6 +35,7 @@ from ..core.config import from_mapping
 from .matching import FrameMatcher
 from .reference import ReferenceTrack
 from .rotations import heading, quat_conj, quat_mul, quat_rotate, rotate_yaw, yaw_quat
+from .switch_focus import SwitchFocus, SwitchFocusConfig
 
 
 LEAVE_RULES = ("any", "cycle_end")
@@ -103,10 +104,14 @@ class SelectorConfig:
     skill_set: str = "walk_styles"        # a set's name (config/skill_sets/NAME.yaml) or a YAML path
     hold_s: tuple = (5.0, 10.0)           # each selection held U[a, b] s (the original: a 7.5 s mean)
     velocity_weight: float = 0.1          # the frame matcher's, as the skill manager's switch.velocity_weight
+    focus: Optional[SwitchFocusConfig] = None   # draw changes by their fall rate (envs.switch_focus); None: uniformly
 
     @classmethod
     def from_dict(cls, d: dict) -> "SelectorConfig":
-        cfg = from_mapping(cls, d, "env.selector")
+        d = dict(d)
+        focus = d.pop("focus", None)
+        cfg = from_mapping(cls, d, "env.selector",
+                           focus=SwitchFocusConfig.from_dict(focus) if focus is not None else None)
         lo, hi = (float(v) for v in cfg.hold_s)
         if not 0 < lo <= hi:
             raise ValueError(f"env.selector.hold_s: {list(cfg.hold_s)}; expected 0 < a <= b")
@@ -143,6 +148,8 @@ class MultiClipReference:
         self.shift = np.zeros((num_envs, 3))                  # ... then this shift (z stays 0)
         self.hold = np.zeros(num_envs, dtype=np.int64)        # steps left before the selection changes
         self.changed = np.zeros(num_envs, dtype=bool)         # selection changed on the last step
+        self.focus = (SwitchFocus(cfg.focus, len(self.tracks), num_envs, control_dt)
+                      if cfg.focus is not None else None)
         # Every track's frames, stacked: row `start[c] + i` is clip c's frame i.
         self.start = np.cumsum([0] + [len(t.root_pos) for t in self.tracks])[:-1]
         cat = lambda key: np.concatenate([getattr(t, key) for t in self.tracks])   # noqa: E731
@@ -196,6 +203,8 @@ class MultiClipReference:
         self.turn[idx], self.shift[idx] = 0.0, 0.0
         self.hold[idx] = self._hold_steps(rng, len(idx))
         self.changed[idx] = False
+        if self.focus is not None:
+            self.focus.pair[idx] = -1
 
     @staticmethod
     def _skills(start: dict, n: int) -> np.ndarray:
@@ -256,9 +265,14 @@ class MultiClipReference:
             self.shift[w, 2] = 0.0
             self.skill[w], self.frame[w] = c, frame
 
-    def after_step(self, rng: np.random.Generator, bob: dict) -> np.ndarray:
+    def after_step(self, rng: np.random.Generator, bob: dict, fell: Optional[np.ndarray] = None,
+                   done: Optional[np.ndarray] = None) -> np.ndarray:
         """After a step: worlds whose selection is due (or whose one-shot clip ended) take
-        up another skill, on the frame nearest Bob's pose, placed on Bob. Returns them."""
+        up another skill, on the frame nearest Bob's pose, placed on Bob. Returns them.
+        With `focus`, the step's falls and ends (`fell`, `done`) first judge the open
+        changes, and the next skills are drawn by their pairs' fall rates."""
+        if self.focus is not None and fell is not None:
+            self.focus.step(fell, done if done is not None else fell)
         self.hold -= 1
         n = self.num_frames[self.skill]
         ended = ~self.loop[self.skill] & (self.frame >= n - 1)
@@ -268,7 +282,12 @@ class MultiClipReference:
         self.changed[:] = False
         if due.size == 0:
             return due
-        new = (self.skill[due] + rng.integers(1, self.num_skills, size=due.size)) % self.num_skills
+        old = self.skill[due].copy()
+        if self.focus is None:
+            new = (old + rng.integers(1, self.num_skills, size=due.size)) % self.num_skills
+        else:
+            new = self.focus.choose(rng, old)
+            self.focus.changed(due, old, new)
         self.take_up(due, new, bob)
         self.hold[due] = self._hold_steps(rng, due.size)
         self.changed[due] = True
