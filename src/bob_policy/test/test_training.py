@@ -501,6 +501,17 @@ def test_beta_anneals_over_beta_samples_then_holds_and_the_critic_warms_up_after
         _styles_config(tmp_path, {"experts": experts, "samples": 4096, "beta_samples": 8192.0})
 
 
+def test_a_run_with_changes_by_failure_reports_their_fall_rates(tmp_path):
+    cfg = _styles_config(tmp_path, None, max_samples=1024)
+    cfg.env.selector = type(cfg.env.selector).from_dict({"skill_set": "walk_styles", "hold_s": [0.5, 1.0],
+                                                          "focus": {"window_s": 0.5}})
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.train("test", close=False)
+    row = trainer.history[-1]
+    assert 0.0 <= row["change_fall_rate"] <= row["change_fall_worst"] <= 1.0
+    trainer.env.close()
+
+
 def test_a_set_override_is_read_as_the_settings_type_optional_ones_too(tmp_path):
     """PyYAML reads `1e-4` as a string; a float setting whose default is None (the
     critic's own rate) must be coerced like the others, or Adam fails mid-run."""

@@ -24,6 +24,7 @@ def test_a_pair_that_falls_is_drawn_more_often_and_one_learned_is_still_drawn():
     draws = focus.choose(np.random.default_rng(0), np.zeros(6000, int))
     assert not np.any(draws == 0)
     assert np.mean(draws == 1) == pytest.approx(1 / 1.2, abs=0.02)
+    assert focus.summary()["change_fall_worst"] > 0.95 and 0.2 < focus.summary()["change_fall_rate"] < 0.8
     # Untouched pairs keep their prior (one fall in two): from 1, both are drawn alike.
     assert focus.weights(np.array([1]))[0].tolist() == [0.5, 0.0, 0.5]
 

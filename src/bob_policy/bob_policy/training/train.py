@@ -314,6 +314,9 @@ class Trainer:
                    "curriculum_level": self._level(),
                    "collect_s": round(collect, 2), "distilling": distilling,
                    **{k: round(v, 4) for k, v in stats.items()}}
+            focus = getattr(env.reference, "focus", None)
+            if focus is not None:                # the changes' fall rates (bob_sim.envs.switch_focus)
+                row.update(focus.summary())
             self.history.append(row)
             log_start = time.perf_counter()
             for k, v in row.items():
@@ -330,7 +333,9 @@ class Trainer:
                       f"ep {row['episode_len_s'] or 0:5.2f}/{row['max_episode_s']:5.2f} s  "
                       f"lr {stats['learning_rate']:.1e}  std {stats['action_std']:.3f}"
                       + (f"  hits {row['hit_rate']:.2f}" if row["hit_rate"] is not None else "")
-                      + (f"  level {row['curriculum_level']:.1f}" if row["curriculum_level"] is not None else ""),
+                      + (f"  level {row['curriculum_level']:.1f}" if row["curriculum_level"] is not None else "")
+                      + (f"  changes fell {row['change_fall_rate']:.2f} (worst {row['change_fall_worst']:.2f})"
+                         if "change_fall_rate" in row else ""),
                       flush=True)
             if self.iterations % cfg.run.checkpoint_every == 0:
                 self.save(command)

@@ -56,6 +56,13 @@ class SwitchFocus:
         """(k, k): the estimated fall rate of each change from (row) to (column); the diagonal unused."""
         return self.falls / self.changes
 
+    def summary(self) -> dict:
+        """The estimated fall rate after a change, over all pairs (by their changes) and
+        the worst pair's: what training reports (`change_fall_rate`, `change_fall_worst`)."""
+        off = ~np.eye(len(self.changes), dtype=bool)
+        return {"change_fall_rate": round(float(self.falls[off].sum() / self.changes[off].sum()), 3),
+                "change_fall_worst": round(float(self.rates()[off].max()), 3)}
+
     def weights(self, current: np.ndarray) -> np.ndarray:
         """(n, k): the probability of each next skill for worlds on skills `current` (never the same one)."""
         r = self.rates()[current]
