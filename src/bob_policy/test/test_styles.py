@@ -145,6 +145,7 @@ def test_a_change_starts_the_new_clip_where_training_would_and_the_ghost_shows_i
     # The training env's change from the same state.
     mc = env.reference
     mc.hold[:] = 1
+    mc.focus = None               # the next skill as `choosing` says (the config draws it by failure)
     mc.after_step(choosing(1), env.bob_state())
     assert mc.skill[0] == 1 and mc.changed[0]
     frame = int(mc.frame[0])
