@@ -37,6 +37,7 @@ run:
   max_wall_s: 172800        # counted over resumes
   seed: 1
   checkpoint_every: 10
+  snapshot_every_samples: 1.0e6   # keep a copy every 1 M samples: the student before PPO took over was lost once
   distill:
     experts: {stand: null, backflip: backflip, sideflip: sideflip, jump: null}
     samples: 4.0e6

@@ -37,6 +37,7 @@ run:
   max_wall_s: 86400        # counted over resumes
   seed: 1
   checkpoint_every: 10
+  snapshot_every_samples: 1.0e6   # keep a copy every 1 M samples: the student before PPO took over was lost once
   # Distilled first (DAgger, bob_policy.training.distill) from the three specialists, each
   # labelling its own style's worlds; PPO takes over after run.distill.samples. Beta (the
   # share of worlds where the expert acts) reaches 0 at 1.5 M samples; after that the
