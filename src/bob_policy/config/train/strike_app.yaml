@@ -28,7 +28,6 @@ env:
   tasks:
     - kind: walk_strike
       distance: [1.0, 15.0]     # the issue: targets 1-15 m from Bob, any bearing
-      fail_ends_episode: true   # walking into a target costs the episode (AMP learned to, without it)
       height: [1.2, 1.4]
       radius: 0.2
       bodies: [right_hand, right_forearm]

@@ -231,9 +231,9 @@ class WalkStrikePart:
         """With `fail_ends_episode`, the worlds whose target failed this step (a forbidden
         body got there first), except held ones (an evaluation judges a failure itself).
         A failure then costs what the rest of the episode would have paid, not just the
-        step: without it the AMP prior, from 3 M samples on, learned to walk into its
-        targets and collect the approach reward (105 of 200 close targets failed at
-        3.96 M, against 30 at 3.06 M; docs/priors.md)."""
+        step. Tried on the AMP prior, which from 3 M samples on had learned to walk into
+        its targets (105 of 200 failed at 3.96 M): it did not stop it (130 of 200 at
+        5.02 M), so the shipped configs leave it off (docs/priors.md)."""
         if not self.cfg.fail_ends_episode:
             return np.zeros(env.num_envs, dtype=bool)
         return self.failed & ~self.held
