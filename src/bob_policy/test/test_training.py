@@ -49,6 +49,17 @@ def test_resume_continues_the_counters(tiny_run):
     assert after["wall_s"] >= before["wall_s"]
 
 
+def test_a_resume_keeps_the_adapted_rate_unless_a_set_names_one(tiny_run, tmp_path):
+    config, out = tiny_run
+    adapted = read_meta(out / "latest")["training"]["learning_rate"]
+    kept = Trainer(TrainConfig.load(config), tmp_path / "kept", resume=out / "latest")
+    told = Trainer(TrainConfig.load(config, ("ppo.learning_rate=2e-6",)), tmp_path / "told", resume=out / "latest")
+    assert kept.ppo.learning_rate == pytest.approx(adapted) and adapted != pytest.approx(2e-6)
+    assert told.ppo.learning_rate == pytest.approx(2e-6)
+    assert told.ppo.optimizer.param_groups[0]["lr"] == pytest.approx(2e-6)
+    kept.env.close(), told.env.close()
+
+
 def test_resume_from_another_folder_goes_on_from_its_state(tiny_run, tmp_path):
     config, out = tiny_run
     cfg = TrainConfig.load(config)

@@ -85,6 +85,7 @@ class TrainConfig:
     ppo: PPOConfig
     run: RunConfig
     source: str = ""
+    overridden: tuple = ()      # the SECTION.KEY paths a --set gave: on a resume they win over the run's state
 
     @classmethod
     def load(cls, path: Path, overrides: tuple[str, ...] = ()) -> "TrainConfig":
@@ -98,7 +99,8 @@ class TrainConfig:
         run = RunConfig.from_dict(data.get("run", {}))
         env = ImitationConfig.from_dict({**data.get("env", {}), "seed": run.seed})
         return cls(name=data.get("name", Path(path).stem), env=env, ppo=PPOConfig.from_dict(data.get("ppo", {})),
-                   run=run, source=str(path))
+                   run=run, source=str(path),
+                   overridden=tuple(item.partition("=")[0].strip() for item in overrides))
 
 
 def apply_override(data: dict, item: str) -> None:
@@ -188,7 +190,13 @@ class Trainer:
         t = meta["training"]
         self.samples, self.iterations, self.wall = int(t["samples"]), int(t["iterations"]), float(t["wall_s"])
         self.init = t.get("init")
-        self.ppo.learning_rate = float(t.get("learning_rate", self.ppo.learning_rate))
+        # A resumed run goes on at the rate the KL schedule had adapted to, unless told
+        # otherwise: `--set ppo.learning_rate=...` restarts the schedule from that rate.
+        if "ppo.learning_rate" in self.cfg.overridden:
+            print(f"[train] learning rate {self.ppo.learning_rate:.1e} (--set), not the run's adapted "
+                  f"{float(t.get('learning_rate', self.ppo.learning_rate)):.1e}", flush=True)
+        else:
+            self.ppo.learning_rate = float(t.get("learning_rate", self.ppo.learning_rate))
         self.ppo.apply_learning_rates()
         self.env.samples = self.samples
         if self.env.strike is not None and self.cfg.env.strike.curriculum is not None:
