@@ -88,6 +88,7 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
     pids: dict[str, int] = {}
     exited: dict[str, float] = {}             # wall s from the start at which each node was gone
     ready = None                              # ... at which the policy node was up (the run starts)
+    done = None                               # ... at which the simulator said the run was over
     while app.is_alive():
         log.flush()
         text = log_path.read_text()
@@ -96,6 +97,8 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
         now = time.monotonic() - started
         if ready is None and "[bob_policy]: controller " in text:
             ready = now
+        if done is None and "[bob_sim]: reached duration" in text:
+            done = now
         for name, pid in pids.items():
             rss = _rss_mib(pid)
             if rss is not None:
@@ -113,12 +116,15 @@ def run_soak(seconds: float, out: Path, rss_bound_mib: float = 30.0, selections_
 
     # Memory: from the end of the warm-up (the first quarter of the run, from the policy node
     # being up to the simulator's end: torch allocates as each policy first acts) to that end.
+    # The end is when the simulator said the run was over: the nodes' shutdown after it
+    # (the policy node's last report, rclpy's teardown) is not the run's growth, and a
+    # sample taken then had once read as 63 MiB of it.
     ready = ready or 0.0
-    run_end = exited.get("bob_sim", wall)
+    run_end = min(done, exited.get("bob_sim", wall)) if done is not None else exited.get("bob_sim", wall)
     warm_end = ready + 0.25 * (run_end - ready)
     memory = {}
     for name, series in samples.items():
-        warm = [r for t, r in series if warm_end <= t <= run_end]
+        warm = [r for t, r in series if warm_end <= t < run_end]        # (a sample at the end is after it)
         if len(warm) < 2:
             problems.append(f"{name}: too few memory samples after the warm-up")
             continue
