@@ -124,8 +124,11 @@ def test_a_dead_controller_is_noticed_and_one_that_comes_back_gets_a_fresh_start
     recorder = start_node("bob_sim", "recorder_node", "bob_recorder", output=str(bag))
     policy = dict(controller="skills", policy_set="strike", handover=True)
     first = start_node("bob_policy", "policy_node", "bob_policy", **policy)
-    seen.wait(lambda: seen.time() >= 3.0, what="3 s of walking")
-    assert not seen.event(TaskEvent.FALL), "the walk fell before the controller died"
+    # Bob on his feet when the controller dies. Real time on a loaded machine can topple
+    # him in the first seconds (once in a CI run, at 1.7 s), and the policy set's recovery
+    # puts him back up within 2 s: wait for him up again rather than fail on it.
+    seen.wait(lambda: seen.time() >= 3.0 and not seen.states[-1].fallen, timeout=30,
+              what="3 s of walking, Bob on his feet")
     first.proc.kill()
     killed_at = time.monotonic()
     seen.wait(lambda: seen.event(TaskEvent.TIMEOUT, "controller lost"), timeout=10, what="the controller lost")
