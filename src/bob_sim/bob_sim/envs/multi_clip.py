@@ -272,7 +272,7 @@ class MultiClipReference:
         With `focus`, the step's falls and ends (`fell`, `done`) first judge the open
         changes, and the next skills are drawn by their pairs' fall rates."""
         if self.focus is not None and fell is not None:
-            self.focus.step(fell, done if done is not None else fell)
+            self.focus.step(fell, done)
         self.hold -= 1
         n = self.num_frames[self.skill]
         ended = ~self.loop[self.skill] & (self.frame >= n - 1)

@@ -47,13 +47,10 @@ def goal_observation(goal: np.ndarray, root_pos: np.ndarray, root_quat: np.ndarr
     return np.concatenate([direction, np.minimum(dist, cap)[:, None]], axis=1)
 
 
-def seen_distance(settings: dict) -> float:
-    """The distance cap of a navigate-style task's settings (a policy's config, a
-    mapping with `distance` and optionally `seen_distance`): `seen_distance`, or by
-    default the farthest a goal is drawn (`distance`'s upper end). For the apps'
-    controllers, which rebuild the observation from a policy's metadata."""
-    cap = settings.get("seen_distance")
-    cap = float(settings["distance"][1]) if cap is None else float(cap)
+def seen_distance(distance, seen: Optional[float]) -> float:
+    """The observed distance's cap of a navigate-style task: `seen` (its `seen_distance`),
+    or by default the farthest a goal is drawn (`distance`'s upper end)."""
+    cap = float(distance[1]) if seen is None else float(seen)
     if not cap > 0:
         raise ValueError(f"seen_distance {cap}: expected a distance > 0 (m)")
     return cap
@@ -81,7 +78,7 @@ class NavigateConfig:
 
     @property
     def cap(self) -> float:
-        return seen_distance({"distance": self.distance, "seen_distance": self.seen_distance})
+        return seen_distance(self.distance, self.seen_distance)
 
 
 def check_cap(cfg, where: str) -> None:

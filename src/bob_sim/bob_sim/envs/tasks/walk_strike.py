@@ -84,7 +84,7 @@ class WalkStrikeConfig:
 
     @property
     def cap(self) -> float:
-        return seen_distance({"distance": self.distance, "seen_distance": self.seen_distance})
+        return seen_distance(self.distance, self.seen_distance)
 
     @classmethod
     def parse(cls, kind: str, settings: dict, where: str) -> "WalkStrikeConfig":
